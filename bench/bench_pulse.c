@@ -265,6 +265,7 @@ int main(int argc, char **argv)
         {NM_SOLVER_BDF_DENSE, 1e-5, 0.3}, {NM_SOLVER_BDF_BAND, 1e-5, 0.3},
         {NM_SOLVER_BDF_DENSE_AJ, 1e-5, 0.3},
         {NM_SOLVER_BDF_SCHUR, 1e-4, 1}, {NM_SOLVER_BDF_SCHUR, 1e-5, 1},
+        {NM_SOLVER_BDF_SCHUR, 1e-4, 0.2}, {NM_SOLVER_BDF_SCHUR, 1e-5, 0.2},
         {def.solver, def.rtol, def.atol_scale},
     };
     for (size_t c = 0; c < sizeof cfg / sizeof cfg[0]; c++) {

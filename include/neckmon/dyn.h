@@ -58,6 +58,10 @@ void nm_dyn_free(nm_dyn *d);
 /* forces of every element for the body states in d->bs: fills F, T and the outputs */
 void nm_dyn_forces(nm_dyn *d);
 
+/* only the joints' rotations (joint_theta) and R, omega for the body states in d->bs: what
+ * nm_dyn_forces gives of them, without the loads */
+void nm_dyn_joint_rotations(nm_dyn *d);
+
 /* accelerations of body b from F and T: dv/dt (world) and dw/dt (body) */
 void nm_dyn_body_accel(const nm_dyn *d, int b, double dv[3], double dw[3]);
 

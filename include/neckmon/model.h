@@ -24,6 +24,9 @@ typedef struct {
     int n;
     double x[NM_CURVE_MAX];
     double y[NM_CURVE_MAX];
+    double m[NM_CURVE_MAX]; /* the knots' slopes, when `prepared` (nm_curve_prepare) */
+    int prepared;           /* 1: m holds the slopes of x, y; whoever changes them calls
+                               nm_curve_prepare again (or sets 0: slopes computed per call) */
 } nm_curve;
 
 typedef struct {
@@ -178,6 +181,8 @@ int nm_ligament_type_from_name(const char *s);
 
 /* evaluate a curve and its slope at x (monotone cubic Hermite, linear outside) */
 double nm_curve_eval(const nm_curve *c, double x, double *slope);
+/* the knots' slopes into c->m once, for nm_curve_eval (the deck parser does it) */
+void nm_curve_prepare(nm_curve *c);
 
 /* a muscle curve and its slope at x (tabulated, see nm_mcurve) */
 double nm_mcurve_eval(const nm_mcurve *c, double x, double *slope);

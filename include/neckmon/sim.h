@@ -53,6 +53,8 @@ typedef struct {
 
 nm_sim_options nm_sim_defaults(void);
 const char *nm_solver_name(nm_solver s);
+/* the solver of a name nm_solver_name gives ("bdf-schur" ...), or -1 */
+int nm_solver_parse(const char *name);
 
 typedef struct {
     long steps, rhs_evals, jac_evals, lin_setups, rhs_evals_jac, nonlin_iters, nonlin_fails,

@@ -25,6 +25,9 @@ int nm_cli_find_data(const char *subdir, const char *name, const char *given, ch
                      char *tried, size_t tn);
 
 /* the subcommands */
+/* heap set-up against page faults, first thing in main (mem.c) */
+void nm_cli_memory_setup(void);
+
 int nm_cmd_channels(int argc, char **argv);
 int nm_cmd_convert(int argc, char **argv);
 int nm_cmd_criteria(int argc, char **argv);

@@ -9,6 +9,7 @@
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -56,6 +57,10 @@ static void help(void)
            "  --mat             DIR/results.mat too: timeseries.h5's content for MATLAB (v7.3)\n"
            "  --map FILE        a JSON mapping file giving roles to other channel names\n"
            "  --t-end S         simulate to S seconds (default: the end of the record)\n"
+           "  --solver S        integrator: bdf-schur (default), bdf-dense-aj, bdf-dense,\n"
+           "                    bdf-band, adams (README \"Speed\")\n"
+           "  --rtol X          relative tolerance (default 1e-4)\n"
+           "  --atol-scale X    absolute tolerances' scale (default 0.2: 0.2 um, 2e-5 m/s, ...)\n"
            "  --quiet           print nothing on success (no summary, no progress bar)\n"
            "  --json            print report.json on stdout too\n\n"
            "exit codes: 0 ok, 1 failure (solver, data files not found, writing), 2 usage error,\n"
@@ -73,6 +78,7 @@ int nm_run_parse_args(int argc, char **argv, int first, int need_input, nm_run_o
     *done = 0;
     memset(o, 0, sizeof *o);
     o->t_end = NAN;
+    o->solver = -1;
     nm_run_muscle_defaults(o);
     int mrc;
     o->mode = "t1";
@@ -115,6 +121,19 @@ int nm_run_parse_args(int argc, char **argv, int first, int need_input, nm_run_o
             if (!more || end == argv[i] || *end || errno || !isfinite(v))
                 return nm_cli_usage("run", "--t-end needs a time in seconds");
             o->t_end = v;
+        } else if (strcmp(a, "--rtol") == 0 || strcmp(a, "--atol-scale") == 0) {
+            char *end;
+            errno = 0;
+            double v = more ? strtod(argv[++i], &end) : NAN;
+            if (!more || end == argv[i] || *end || errno || !isfinite(v) || v <= 0 || v >= 1e3)
+                return nm_cli_usage("run", "%s needs a positive number", a);
+            if (strcmp(a, "--rtol") == 0)
+                o->rtol = v;
+            else
+                o->atol_scale = v;
+        } else if (strcmp(a, "--solver") == 0) {
+            if (!more || (o->solver = nm_solver_parse(argv[++i])) < 0)
+                return nm_cli_usage("run", "--solver is bdf-schur, bdf-dense-aj, bdf-dense, bdf-band or adams");
         } else if (nm_run_muscle_option(argc, argv, &i, o, &mrc)) { // run_muscles.c
             if (mrc != NM_EXIT_OK)
                 return mrc;
@@ -207,6 +226,12 @@ static nm_status simulate(const nm_run_data *d, const nm_chset *set, const nm_cr
     dopt.sim.dyn.progressive_rupture = o->progressive;
     dopt.mode = (nm_drive_mode)nm_drive_mode_parse(o->mode);
     dopt.t_end = o->t_end;
+    if (o->solver >= 0)
+        dopt.sim.solver = (nm_solver)o->solver;
+    if (o->rtol > 0)
+        dopt.sim.rtol = o->rtol;
+    if (o->atol_scale > 0)
+        dopt.sim.atol_scale = o->atol_scale;
     double D = cr->dummy.condyle_offset_m.value;
     if (dopt.mode == NM_DRIVE_T1_NECKLOAD && !cr->loads_from_head && isfinite(D))
         dopt.condyle_offset_m = D;
@@ -509,8 +534,7 @@ static void run_state_free(run_state *s)
 // timeseries.h5 and, with --mat, results.mat: the record with the input channels, the
 // criteria's histories and the ligaments' crossings; their wall time into the report's timing
 static nm_status write_results(const run_opts *o, const nm_run_data *d, const char *dir,
-                               run_state *s, const nm_injury_result *ir, cJSON *report,
-                               nm_error *err)
+                               run_state *s, const nm_injury_result *ir, nm_error *err)
 {
     char path[PATH_MAX + 64];
     struct timespec t0;
@@ -522,10 +546,28 @@ static nm_status write_results(const run_opts *o, const nm_run_data *d, const ch
     if (st == NM_OK && o->mat)
         st = nm_run_write_results_mat(&s->res.rec, d->model, &x, path, err);
     s->tm.output = elapsed_s(&t0);
-    cJSON *out = cJSON_GetObjectItem(cJSON_GetObjectItem(report, "timing"), "output_s");
-    if (out)
-        cJSON_SetNumberValue(out, s->tm.output);
     return st;
+}
+
+/* write_results on a thread of its own, beside report.html: the two touch no common state (the
+ * record, channels and criteria are only read; HDF5 and matio are used by this thread alone),
+ * and on two cores the HDF5 writing and its fsync overlap the HTML */
+typedef struct {
+    const run_opts *o;
+    const nm_run_data *d;
+    const char *dir;
+    run_state *s;
+    const nm_injury_result *ir;
+    nm_status st;
+    nm_error err;
+} results_job;
+
+static void *results_thread(void *arg)
+{
+    results_job *w = arg;
+    nm_error_clear(&w->err);
+    w->st = write_results(w->o, w->d, w->dir, w->s, w->ir, &w->err);
+    return NULL;
 }
 
 // report.json (last: its presence says the run is complete), the summary and --json
@@ -549,8 +591,8 @@ static nm_status write_report(const run_opts *o, const nm_run_data *d, const cha
     return st;
 }
 
-// the report, the injury assessment (into the report), then the files: timeseries.h5,
-// results.mat, report.html, report.json last; and print them
+// the report, the injury assessment (into the report), then the files: timeseries.h5 and
+// results.mat (on a thread) beside report.html, report.json last; and print them
 static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const char *dir,
                                run_state *s, nm_error *err)
 {
@@ -563,14 +605,28 @@ static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const ch
     nm_injury_result ir;
     memset(&ir, 0, sizeof ir);
     st = nm_run_injury_assess(&d->inj, d->model, &s->res, j, &ir, err);
-    if (st == NM_OK)
-        st = write_results(o, d, dir, s, &ir, j, err);
+    results_job job = {o, d, dir, s, &ir, NM_OK, {0}};
+    pthread_t writer;
+    int threaded = 0;
+    if (st == NM_OK && !o->no_html)
+        threaded = pthread_create(&writer, NULL, results_thread, &job) == 0;
+    if (st == NM_OK && !threaded)
+        results_thread(&job);
     if (st == NM_OK && !o->no_html) {
         char path[PATH_MAX + 64];
         nm_html_sources hs = {j, &s->res.rec, d->model, &s->set, &s->cr};
         snprintf(path, sizeof path, "%s/report.html", dir);
         st = nm_html_write(&hs, path, err);
     }
+    if (threaded)
+        pthread_join(writer, NULL);
+    if (st == NM_OK && job.st != NM_OK) {
+        *err = job.err;
+        st = job.st;
+    }
+    cJSON *out = cJSON_GetObjectItem(cJSON_GetObjectItem(j, "timing"), "output_s");
+    if (out)
+        cJSON_SetNumberValue(out, s->tm.output);
     if (st == NM_OK)
         st = write_report(o, d, dir, s, &ir, j, err);
     cJSON_Delete(j);

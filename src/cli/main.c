@@ -61,6 +61,7 @@ int nm_cli_usage(const char *cmd, const char *fmt, ...)
 
 int main(int argc, char **argv)
 {
+    nm_cli_memory_setup();
     if (argc < 2) {
         usage(stderr);
         return NM_EXIT_USAGE;

@@ -19,6 +19,9 @@ typedef struct {
      * file; a posture of the deck's posture file or "all" (NULL: the deck, NP) */
     const char *muscles, *posture;
     double muscle_level, muscle_onset_ms, muscle_duration_ms, extensor_ratio;
+    /* the integrator (--solver, --rtol, --atol-scale): -1 / 0 keep sim's defaults */
+    int solver;
+    double rtol, atol_scale;
 } nm_run_opts;
 
 /* the run options in argv[first..argc-1] (INPUT optional when need_input is 0); *done when

@@ -98,15 +98,35 @@ void nm_dyn_apply(nm_dyn *d, int b, const double f[3], const double x[3])
 
 // ---------------------------------------------------------------- joints
 
+/* joint j's frame A in the world and its rotation th (rotation vector of R_rel = A^T B, B the
+ * upper body's matching frame) */
+static void joint_rotation(const nm_dyn *d, int j, double A[9], double th[3])
+{
+    const nm_joint *jt = &d->m->joint[j];
+    double Ry[9], B[9], Rr[9];
+    mat_rot_y(jt->tilt, Ry);
+    m3_mul(d->R[jt->lower], Ry, A); // joint frame in the world
+    m3_mul(d->R[jt->upper], Ry, B); // the upper body's matching frame
+    m3_tmul(A, B, Rr);
+    mat_to_rotvec(Rr, th);
+}
+
+void nm_dyn_joint_rotations(nm_dyn *d)
+{
+    body_kinematics(d);
+    for (int j = 0; j < NM_NJOINT; j++) {
+        double A[9];
+        joint_rotation(d, j, A, d->joint_theta[j]);
+    }
+}
+
 // one 6-DOF bushing: deflections in the joint frame, loads from the curves, applied as a pair
 static void joint_load(nm_dyn *d, int j)
 {
     const nm_joint *jt = &d->m->joint[j];
     int lo = jt->lower, up = jt->upper;
-    double Ry[9], A[9], B[9];
-    mat_rot_y(jt->tilt, Ry);
-    m3_mul(d->R[lo], Ry, A); // joint frame in the world
-    m3_mul(d->R[up], Ry, B); // the upper body's matching frame
+    double A[9], th[3];
+    joint_rotation(d, j, A, th);
     double oL[3], oLd[3], aL[3], oU[3], oUd[3], aU[3];
     nm_dyn_point_state(d, lo, jt->centre_lower, oL, oLd, aL);
     nm_dyn_point_state(d, up, jt->centre_upper, oU, oUd, aU);
@@ -120,10 +140,7 @@ static void joint_load(nm_dyn *d, int j)
     v3_sub(oUd, oLd, rel);
     v3_sub(rel, c, rel);
     m3_tmul_v(A, rel, dd);
-    // rotation: R_rel = A^T B, theta = log(R_rel); relative angular velocity in the joint frame
-    double Rr[9], th[3];
-    m3_tmul(A, B, Rr);
-    mat_to_rotvec(Rr, th);
+    // relative angular velocity in the joint frame
     double wrel[3], wj[3];
     v3_sub(wu, wl, wrel);
     m3_tmul_v(A, wrel, wj);

@@ -139,7 +139,7 @@ nm_status injury_assess_joints(const nm_model *m, const nm_injury_limits *lim,
         int removed[NM_NBODY];
         if ((st = load_sample(rec, k, &d, removed, err)) != NM_OK)
             break;
-        nm_dyn_forces(&d);
+        nm_dyn_joint_rotations(&d); // the loads are the record's
         for (int j = 0; j < NM_NJOINT; j++) {
             if (removed[m->joint[j].upper] || removed[m->joint[j].lower])
                 continue; // not simulated: its peaks stay unknown

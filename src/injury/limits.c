@@ -5,6 +5,7 @@
  * states the reason. Every ligament type of the model must have an entry, so a missing limit is
  * said, not silent; two entries may not cover the same type and level. Errors name the file and
  * the JSON path of the field. Numbers are converted to SI here (% -> 1, mm -> m, deg -> rad). */
+#include <assert.h>
 #include <cjson/cJSON.h>
 #include <math.h>
 #include <stdarg.h>
@@ -195,11 +196,13 @@ static nm_status read_provenance(lim_ctx *c, const cJSON *o, const char *path, n
     return NM_OK;
 }
 
-// a limit object: {"form": "none", "reason"} or a distribution with its provenance
+/* a limit object: {"form": "none", "reason"} or a distribution with its provenance. *l is zeroed
+ * already (it lies in the calloc'd entries or the memset limits): clearing its 3 kB again would
+ * fault in the pages of strings that stay empty, at some 9 us a page */
 static nm_status read_limit(lim_ctx *c, const cJSON *o, const char *path, int force_only,
                             int none_allowed, nm_injury_limit *l)
 {
-    memset(l, 0, sizeof *l);
+    assert(l->d.form == NM_INJ_FORM_NONE && !l->status[0] && !l->cite[0]);
     if (!cJSON_IsObject(o))
         return bad(c, path, "missing (expected an object with 'form' and its parameters, or "
                    "'form': 'none' with the 'reason')");
@@ -333,10 +336,11 @@ static nm_status check_overlap(lim_ctx *c, const nm_injury_limits *lim, const nm
     return NM_OK;
 }
 
+// one entry; *e is zeroed already (calloc'd: 34 kB, mostly unused alternatives, see read_limit)
 static nm_status read_entry(lim_ctx *c, const cJSON *o, const char *path, nm_injury_limits *lim,
                             nm_injury_entry *e)
 {
-    memset(e, 0, sizeof *e);
+    assert(e->nlevels == 0 && !e->all_levels && e->n_sub_alt == 0 && e->n_cat_alt == 0);
     if (!cJSON_IsObject(o))
         return bad(c, path, "expected an object with type, levels, subcatastrophic, catastrophic");
     char ts[16], p[128];

@@ -23,6 +23,20 @@ static double knot_slope(const nm_curve *c, int k)
     return (w0 + w1) / (w0 / d0 + w1 / d1);
 }
 
+void nm_curve_prepare(nm_curve *c)
+{
+    c->prepared = 0;
+    for (int k = 0; k < c->n; k++)
+        c->m[k] = knot_slope(c, k);
+    c->prepared = c->n > 0;
+}
+
+// the slope at knot k, prepared or computed
+static inline double slope_at(const nm_curve *c, int k)
+{
+    return c->prepared ? c->m[k] : knot_slope(c, k);
+}
+
 double nm_curve_eval(const nm_curve *c, double x, double *slope)
 {
     int n = c->n;
@@ -32,13 +46,13 @@ double nm_curve_eval(const nm_curve *c, double x, double *slope)
         return 0.0;
     }
     if (n == 1 || x <= c->x[0]) {
-        double m = knot_slope(c, 0);
+        double m = slope_at(c, 0);
         if (slope)
             *slope = m;
         return c->y[0] + m * (x - c->x[0]);
     }
     if (x >= c->x[n - 1]) {
-        double m = knot_slope(c, n - 1);
+        double m = slope_at(c, n - 1);
         if (slope)
             *slope = m;
         return c->y[n - 1] + m * (x - c->x[n - 1]);
@@ -52,7 +66,7 @@ double nm_curve_eval(const nm_curve *c, double x, double *slope)
             hi = mid;
     }
     double h = c->x[hi] - c->x[lo], t = (x - c->x[lo]) / h;
-    double m0 = knot_slope(c, lo), m1 = knot_slope(c, hi);
+    double m0 = slope_at(c, lo), m1 = slope_at(c, hi);
     double y0 = c->y[lo], y1 = c->y[hi];
     double t2 = t * t, t3 = t2 * t;
     double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + t, h01 = -2 * t3 + 3 * t2, h11 = t3 - t2;

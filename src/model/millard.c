@@ -12,7 +12,9 @@
  *
  * y(x) needs x(u) = x solved for u: Newton on the segment, kept inside a bracket. That is exact
  * but too slow for the right-hand side, so every curve is also sampled at NM_MCURVE_N points with
- * its exact value and slope, and evaluated by cubic Hermite interpolation (nm_mcurve_eval). */
+ * its exact value and slope, and evaluated by cubic Hermite interpolation (nm_mcurve_eval). The
+ * sampling walks up the grid: each solve starts from the previous sample's u, a Newton step on,
+ * so it takes two or three iterations instead of a cold start's six or more. */
 #include <math.h>
 #include <string.h>
 
@@ -139,40 +141,100 @@ int nm_millard_velocity(nm_bezier *b, double dydx_c, double dydx_near_c, double 
 
 // ---------------------------------------------------------------- exact evaluation
 
-// y(x) and dy/dx on a built curve: the segment holding x, u by bracketed Newton
-double nm_bezier_eval(const nm_bezier *b, double x, double *slope)
+/* the parameter u in [lo, hi] of one segment where x(u) = x, by Newton from u; a step that leaves
+ * the bracket, or lands on its end (a cycle in the rounding noise), bisects it instead; a step
+ * too small to change u (x(u) = x to the last bit) ends the solve. x(lo) <= x <= x(hi). */
+static double segment_u(const double px[6], double x, double lo, double hi, double u)
 {
-    if (x <= b->x0) {
-        *slope = b->dydx0;
-        return b->y0 + b->dydx0 * (x - b->x0);
-    }
-    if (x >= b->x1) {
-        *slope = b->dydx1;
-        return b->y1 + b->dydx1 * (x - b->x1);
-    }
-    int s = 0;
-    while (s < b->nseg - 1 && x > b->px[s][5])
-        s++;
-    const double *px = b->px[s], *py = b->py[s];
-    double lo = 0.0, hi = 1.0, u = (x - px[0]) / (px[5] - px[0]), dx = 0.0;
     for (int it = 0; it < 100; it++) {
-        double f = bezier_u(px, u, &dx) - x;
+        double dx, f = bezier_u(px, u, &dx) - x;
         if (f > 0)
             hi = u;
         else
             lo = u;
         double step = dx > 0 ? f / dx : 0.0, un = u - step;
+        if (dx > 0 && un == u)
+            return u;
         if (!(dx > 0) || un <= lo || un >= hi)
             un = 0.5 * (lo + hi); // Newton left the bracket: bisect
-        if (fabs(un - u) < 1e-15 || hi - lo < 1e-15) {
-            u = un;
-            break;
-        }
+        if (fabs(un - u) < 1e-15 || hi - lo < 1e-15)
+            return un;
         u = un;
     }
+    return u;
+}
+
+// y and dy/dx of a segment at its parameter u; dx/du into *dxdu
+static double segment_y(const double px[6], const double py[6], double u, double *slope,
+                        double *dxdu)
+{
     double dy, y = bezier_u(py, u, &dy);
-    bezier_u(px, u, &dx);
-    *slope = dy / dx;
+    bezier_u(px, u, dxdu);
+    *slope = dy / *dxdu;
+    return y;
+}
+
+// the curve's linear continuation outside [x0, x1]; 0 if x is inside
+static int beyond_ends(const nm_bezier *b, double x, double *y, double *slope)
+{
+    if (x <= b->x0) {
+        *slope = b->dydx0;
+        *y = b->y0 + b->dydx0 * (x - b->x0);
+        return 1;
+    }
+    if (x >= b->x1) {
+        *slope = b->dydx1;
+        *y = b->y1 + b->dydx1 * (x - b->x1);
+        return 1;
+    }
+    return 0;
+}
+
+// y(x) and dy/dx on a built curve: the segment holding x, u by bracketed Newton
+double nm_bezier_eval(const nm_bezier *b, double x, double *slope)
+{
+    double y, dxdu;
+    if (beyond_ends(b, x, &y, slope))
+        return y;
+    int s = 0;
+    while (s < b->nseg - 1 && x > b->px[s][5])
+        s++;
+    const double *px = b->px[s];
+    double u = segment_u(px, x, 0.0, 1.0, (x - px[0]) / (px[5] - px[0]));
+    return segment_y(px, b->py[s], u, slope, &dxdu);
+}
+
+/* a walk along one curve at rising x (the tabulation): the segment search carries on from the
+ * previous x, and Newton starts from its u advanced by (x - x_prev) / x'(u_prev), inside the
+ * bracket [u_prev, 1] (x(u_prev) = x_prev < x) */
+typedef struct {
+    const nm_bezier *b;
+    int s;                /* segment of the previous x inside the curve, -1 before the first */
+    double x, u, dxdu;    /* that x, its u and dx/du there */
+} bezier_walk;
+
+static double walk_eval(bezier_walk *w, double x, double *slope)
+{
+    const nm_bezier *b = w->b;
+    double y;
+    if (beyond_ends(b, x, &y, slope))
+        return y;
+    int s = w->s < 0 ? 0 : w->s;
+    while (s < b->nseg - 1 && x > b->px[s][5])
+        s++;
+    const double *px = b->px[s];
+    double lo = 0.0, u = (x - px[0]) / (px[5] - px[0]);
+    if (s == w->s && x > w->x) {
+        lo = w->u;
+        u = w->u + (x - w->x) / w->dxdu;
+        if (!(u > lo && u < 1.0))
+            u = lo;
+    }
+    u = segment_u(px, x, lo, 1.0, u);
+    y = segment_y(px, b->py[s], u, slope, &w->dxdu);
+    w->s = s;
+    w->x = x;
+    w->u = u;
     return y;
 }
 
@@ -188,9 +250,10 @@ void nm_mcurve_build(nm_mcurve *c, const nm_bezier *b)
     c->x0 = b->x0;
     c->x1 = b->x1;
     c->h = (b->x1 - b->x0) / (NM_MCURVE_N - 1);
+    bezier_walk w = {.b = b, .s = -1};
     for (int i = 0; i < NM_MCURVE_N; i++) {
         double x = i == NM_MCURVE_N - 1 ? b->x1 : b->x0 + c->h * i;
-        c->v[i][0] = nm_bezier_eval(b, x, &c->v[i][1]);
+        c->v[i][0] = walk_eval(&w, x, &c->v[i][1]);
     }
     // the end points carry the curve's own end values and slopes (the extrapolation's)
     c->v[0][0] = b->y0;
@@ -227,10 +290,11 @@ void nm_mcurve2_build(nm_mcurve2 *c, const nm_bezier *act, const nm_bezier *pas)
     c->x0 = fmin(act->x0, pas->x0);
     c->x1 = fmax(act->x1, pas->x1);
     c->h = (c->x1 - c->x0) / (NM_MCURVE_N - 1);
+    bezier_walk wa = {.b = act, .s = -1}, wp = {.b = pas, .s = -1};
     for (int i = 0; i < NM_MCURVE_N; i++) {
         double x = i == NM_MCURVE_N - 1 ? c->x1 : c->x0 + c->h * i;
-        c->v[i][0] = nm_bezier_eval(act, x, &c->v[i][1]);
-        c->v[i][2] = nm_bezier_eval(pas, x, &c->v[i][3]);
+        c->v[i][0] = walk_eval(&wa, x, &c->v[i][1]);
+        c->v[i][2] = walk_eval(&wp, x, &c->v[i][3]);
     }
 }
 

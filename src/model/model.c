@@ -517,6 +517,7 @@ static nm_status parse_curve(const deck *d, const cJSON *o, const char *where, c
     if (c->x[0] > 0.0 || c->x[n - 1] < 0.0)
         return bad(d, cw, "field 'x' spans [%g, %g], which does not contain zero deflection",
                    c->x[0] / xs, c->x[n - 1] / xs);
+    nm_curve_prepare(c);
     double ymax = 0.0;
     for (int i = 0; i < n; i++)
         ymax = fmax(ymax, fabs(c->y[i]));
@@ -846,7 +847,7 @@ static nm_status parse_top_vec3(deck *d, const cJSON *root, const char *key, dou
     return cJSON_IsObject(o) ? check_provenance(d, o, key) : NM_OK;
 }
 
-// everything after JSON parsing: the deck object to the model
+// everything after JSON parsing but the muscle file: the deck object to the model
 static nm_status build_model(deck *d, const cJSON *root, nm_model *m)
 {
     nm_status st;
@@ -865,7 +866,7 @@ static nm_status build_model(deck *d, const cJSON *root, nm_model *m)
         return st;
     for (int i = 0; i < 3; i++)
         m->condyle_head[i] = oc[i] - m->body[NM_BODY_HEAD].com0[i];
-    return nm_model_muscles(m, item(root, "muscles"), d->file, d->err); /* src/model/muscles.c */
+    return NM_OK;
 }
 
 nm_status nm_model_parse(const char *json, size_t len, const char *name, nm_model **model,
@@ -896,7 +897,13 @@ nm_status nm_model_parse(const char *json, size_t len, const char *name, nm_mode
     }
     snprintf(m->path, sizeof m->path, "%s", file);
     nm_status st = build_model(&d, root, m);
+    /* the muscle file last, read once the deck's tree is freed: its own tree then reuses that
+       memory instead of faulting in fresh pages */
+    cJSON *muscles = st ? NULL : cJSON_DetachItemFromObjectCaseSensitive(root, "muscles");
     cJSON_Delete(root);
+    if (!st)
+        st = nm_model_muscles(m, muscles, file, err); /* src/model/muscles.c */
+    cJSON_Delete(muscles);
     if (st) {
         nm_model_free(m);
         return st;

@@ -1,7 +1,8 @@
 /* report.html: the page of one run (include/neckmon/html.h). This file holds the page's frame,
  * its text sections (summary, criteria table, ligament table, warnings) and what the sections
  * share (the report object, the scratch space, the verdicts); html_plots.c the plot sections.
- * Text from the report is escaped. */
+ * The page is made in memory (svg_buf, svg.h) and written onto its file at once. Text from the
+ * report is escaped. */
 #include "neckmon/html.h"
 
 #include <cjson/cJSON.h>
@@ -199,102 +200,104 @@ static void test_name(const html_page *pg, char *buf, size_t n)
 
 static void page_open(html_page *pg)
 {
-    FILE *fp = pg->fp;
+    svg_buf *out = &pg->out;
     char name[256];
     test_name(pg, name, sizeof name);
-    fputs("<!DOCTYPE html>\n<html lang=\"en\" data-nm-check=\"pending\">\n<head>\n"
-          "<meta charset=\"utf-8\">\n<meta name=\"viewport\" content=\"width=device-width\">\n"
-          "<title>neckmon report: ", fp);
-    nm_html_escape(fp, name);
-    fputs("</title>\n<script>window.onerror=function(m){document.documentElement.setAttribute("
-          "'data-nm-check','error: '+m);};</script>\n<style>\n", fp);
-    fputs(CSS, fp);
-    fputs("</style>\n</head>\n<body>\n<h1>neckmon report: ", fp);
-    nm_html_escape(fp, name);
-    fputs("</h1>\n<nav><a href=\"#criteria\">criteria</a><a href=\"#pulses\">input pulses</a>"
-          "<a href=\"#head\">head</a><a href=\"#strain-histories\">strain histories</a>"
-          "<a href=\"#peak-strains\">peak strains</a><a href=\"#nij\">Nij</a>"
-          "<a href=\"#spine\">spine</a><a href=\"#ligament-table\">ligament table</a>"
-          "<a href=\"#warnings\">warnings</a></nav>\n", fp);
+    svg_put(out, "<!DOCTYPE html>\n<html lang=\"en\" data-nm-check=\"pending\">\n<head>\n"
+                 "<meta charset=\"utf-8\">\n"
+                 "<meta name=\"viewport\" content=\"width=device-width\">\n"
+                 "<title>neckmon report: ");
+    svg_escape(out, name);
+    svg_put(out, "</title>\n<script>window.onerror=function(m){"
+                 "document.documentElement.setAttribute('data-nm-check','error: '+m);};</script>\n"
+                 "<style>\n");
+    svg_put(out, CSS);
+    svg_put(out, "</style>\n</head>\n<body>\n<h1>neckmon report: ");
+    svg_escape(out, name);
+    svg_put(out, "</h1>\n<nav><a href=\"#criteria\">criteria</a>"
+                 "<a href=\"#pulses\">input pulses</a><a href=\"#head\">head</a><a href=\"#strain-histories\">strain histories</a>"
+                 "<a href=\"#peak-strains\">peak strains</a><a href=\"#nij\">Nij</a>"
+                 "<a href=\"#spine\">spine</a><a href=\"#ligament-table\">ligament table</a>"
+                 "<a href=\"#warnings\">warnings</a></nav>\n");
 }
 
 static void page_close(html_page *pg)
 {
-    fprintf(pg->fp, "<p class=\"note\">Written by neckmon %s. The page is self-contained: its "
-                    "plots are inline SVG and it loads nothing.</p>\n<script>%s</script>\n"
-                    "</body>\n</html>\n",
-            NM_VERSION, CHECK_JS);
+    svg_printf(&pg->out, "<p class=\"note\">Written by neckmon %s. The page is self-contained: its "
+                         "plots are inline SVG and it loads nothing.</p>\n<script>%s</script>\n"
+                         "</body>\n</html>\n",
+               NM_VERSION, CHECK_JS);
 }
 
 // <h2 id>title</h2>
 void html_section(html_page *pg, const char *id, const char *title)
 {
-    fprintf(pg->fp, "<section id=\"%s\">\n<h2>%s</h2>\n", id, title);
+    svg_printf(&pg->out, "<section id=\"%s\">\n<h2>%s</h2>\n", id, title);
 }
 
 void html_section_end(html_page *pg)
 {
-    fputs("</section>\n", pg->fp);
+    svg_put(&pg->out, "</section>\n");
 }
 
 // <p class="note">text</p>, text escaped
 void html_note(html_page *pg, const char *text)
 {
-    fputs("<p class=\"note\">", pg->fp);
-    nm_html_escape(pg->fp, text);
-    fputs("</p>\n", pg->fp);
+    svg_put(&pg->out, "<p class=\"note\">");
+    svg_escape(&pg->out, text);
+    svg_put(&pg->out, "</p>\n");
 }
 
 /* ================================================================ summary */
 
 // a row of the summary table: key and escaped value
-static void kv(FILE *fp, const char *key, const char *value)
+static void kv(svg_buf *out, const char *key, const char *value)
 {
-    fprintf(fp, "<tr><th>%s</th><td>", key);
-    nm_html_escape(fp, value ? value : "");
-    fputs("</td></tr>\n", fp);
+    svg_printf(out, "<tr><th>%s</th><td>", key);
+    svg_escape(out, value ? value : "");
+    svg_put(out, "</td></tr>\n");
 }
 
 static void section_summary(html_page *pg)
 {
-    FILE *fp = pg->fp;
+    svg_buf *out = &pg->out;
     const cJSON *R = pg->src->report;
     char buf[512], a[32], b[32];
     html_section(pg, "summary", "Summary");
-    fputs("<table>\n", fp);
+    svg_put(out, "<table>\n");
     snprintf(buf, sizeof buf, "%s (%s)", html_jstr(R, "input.file") ? html_jstr(R, "input.file") : "",
              html_jstr(R, "input.format") ? html_jstr(R, "input.format") : "");
-    kv(fp, "input", buf);
+    kv(out, "input", buf);
     const char *dummy = html_jstr(R, "input.dummy");
-    kv(fp, "dummy / subject", dummy && nm_dummy_name(dummy) ? nm_dummy_name(dummy) : dummy);
-    kv(fp, "drive mode", html_jstr(R, "mode"));
+    kv(out, "dummy / subject", dummy && nm_dummy_name(dummy) ? nm_dummy_name(dummy) : dummy);
+    kv(out, "drive mode", html_jstr(R, "mode"));
     snprintf(buf, sizeof buf, "%s (%.300s, sha256 %.12s...)", pg->m->name,
              html_jstr(R, "model.file") ? html_jstr(R, "model.file") : pg->m->path, pg->m->sha256);
-    kv(fp, "model", buf);
+    kv(out, "model", buf);
     snprintf(buf, sizeof buf, "%s, rtol %g, %.0f steps", html_jstr(R, "solver.name") ? html_jstr(R, "solver.name") : "",
              html_jnum(R, "solver.rtol"), html_jnum(R, "solver.stats.steps"));
-    kv(fp, "solver", buf);
+    kv(out, "solver", buf);
     snprintf(buf, sizeof buf, "%zu samples, %s to %s ms", pg->rec->n, fmt(pg->t_ms[0], a, sizeof a),
              fmt(pg->t_ms[pg->rec->n - 1], b, sizeof b));
-    kv(fp, "simulated", buf);
+    kv(out, "simulated", buf);
     double fl = html_jnum(R, "head.peak_flexion_deg"), ex = html_jnum(R, "head.peak_extension_deg");
     snprintf(buf, sizeof buf, "peak flexion %.1f deg at %.1f ms, peak extension %.1f deg at %.1f ms", fl,
              1e3 * html_jnum(R, "head.t_peak_flexion_s"), ex, 1e3 * html_jnum(R, "head.t_peak_extension_s"));
-    kv(fp, "head relative to T1", buf);
+    kv(out, "head relative to T1", buf);
     const char *nij_status = html_jstr(R, "criteria.nij.status");
     snprintf(buf, sizeof buf, "%s (%s)", fmt(html_jnum(R, "criteria.nij.max"), a, sizeof a),
              nij_status ? nij_status : "not computed");
-    kv(fp, "Nij", buf);
+    kv(out, "Nij", buf);
     const char *worst = html_jstr(R, "neck.worst_verdict");
     if (worst) {
         snprintf(buf, sizeof buf, "worst verdict %s; largest probability of catastrophic failure "
                                   "%.1f %%; %.0f ligaments at or past sub-catastrophic",
                  worst, 100 * html_jnum(R, "neck.p_catastrophic_max"), html_jnum(R, "neck.n_past_subcatastrophic"));
-        kv(fp, "neck (ligaments)", buf);
+        kv(out, "neck (ligaments)", buf);
     } else {
-        kv(fp, "neck (ligaments)", "limits not available: the report has no injury assessment");
+        kv(out, "neck (ligaments)", "limits not available: the report has no injury assessment");
     }
-    fputs("</table>\n", fp);
+    svg_put(out, "</table>\n");
     html_section_end(pg);
 }
 
@@ -322,32 +325,32 @@ static const crit_row CRIT_ROWS[] = {
 };
 
 // one row: criterion, value, unit, time, limit, result (coloured), note
-static void crit_tr(FILE *fp, const char *name, double value, const char *unit, double t_s,
+static void crit_tr(svg_buf *out, const char *name, double value, const char *unit, double t_s,
                     double limit, const char *status, const char *what)
 {
     char a[32], b[32], c[32];
-    fputs("<tr><td>", fp);
-    nm_html_escape(fp, name);
-    fprintf(fp, "</td><td class=\"n\">%s</td><td>%s</td><td class=\"n\">%s</td><td class=\"n\">%s</td>"
-                "<td class=\"%s\">",
-            fmt(value, a, sizeof a), unit, fmt(1e3 * t_s, b, sizeof b), fmt(limit, c, sizeof c),
-            status_class(status));
-    nm_html_escape(fp, status ? status : "");
-    fputs("</td><td>", fp);
-    nm_html_escape(fp, what ? what : "");
-    fputs("</td></tr>\n", fp);
+    svg_put(out, "<tr><td>");
+    svg_escape(out, name);
+    svg_printf(out, "</td><td class=\"n\">%s</td><td>%s</td><td class=\"n\">%s</td>"
+                    "<td class=\"n\">%s</td><td class=\"%s\">",
+               fmt(value, a, sizeof a), unit, fmt(1e3 * t_s, b, sizeof b), fmt(limit, c, sizeof c),
+               status_class(status));
+    svg_escape(out, status ? status : "");
+    svg_put(out, "</td><td>");
+    svg_escape(out, what ? what : "");
+    svg_put(out, "</td></tr>\n");
 }
 
 static void section_criteria(html_page *pg)
 {
-    FILE *fp = pg->fp;
+    svg_buf *out = &pg->out;
     const cJSON *C = html_jget(pg->src->report, "criteria"), *N = html_jget(pg->src->report, "neck");
     html_section(pg, "criteria", "Criteria");
-    fputs("<table>\n<tr><th>criterion</th><th>value</th><th>unit</th><th>at [ms]</th>"
-          "<th>limit</th><th>result</th><th>note</th></tr>\n", fp);
+    svg_put(out, "<table>\n<tr><th>criterion</th><th>value</th><th>unit</th><th>at [ms]</th>"
+                 "<th>limit</th><th>result</th><th>note</th></tr>\n");
     for (size_t i = 0; i < sizeof CRIT_ROWS / sizeof CRIT_ROWS[0]; i++) {
         const crit_row *r = &CRIT_ROWS[i];
-        crit_tr(fp, r->name, html_jnum(C, r->value), r->unit, r->time ? html_jnum(C, r->time) : NAN,
+        crit_tr(out, r->name, html_jnum(C, r->value), r->unit, r->time ? html_jnum(C, r->time) : NAN,
                 r->limit ? html_jnum(C, r->limit) : NAN, r->status ? html_jstr(C, r->status) : "no limit",
                 r->mode ? html_jstr(C, r->mode) : NULL);
     }
@@ -356,27 +359,27 @@ static void section_criteria(html_page *pg)
         char key[48], name[48];
         snprintf(key, sizeof key, "risk.nij_ais%dplus", k + 2);
         snprintf(name, sizeof name, "%s risk from Nij (Eppinger)", RISK[k]);
-        crit_tr(fp, name, 100 * html_jnum(C, key), "%", NAN, NAN, NULL, "probability at the Nij maximum");
+        crit_tr(out, name, 100 * html_jnum(C, key), "%", NAN, NAN, NULL, "probability at the Nij maximum");
     }
     const cJSON *rt;
     cJSON_ArrayForEach(rt, html_jget(C, "ratings")) {
         char name[160];
         snprintf(name, sizeof name, "%s: %s", html_jstr(rt, "scheme") ? html_jstr(rt, "scheme") : "rating",
                  html_jstr(rt, "quantity") ? html_jstr(rt, "quantity") : "");
-        crit_tr(fp, name, html_jnum(rt, "value"), "", NAN, NAN, html_jstr(rt, "band"), "rating band");
+        crit_tr(out, name, html_jnum(rt, "value"), "", NAN, NAN, html_jstr(rt, "band"), "rating band");
     }
     if (N) {
         char what[160];
         snprintf(what, sizeof what, "largest P(catastrophic) over the ligaments, in %%; %.0f at or "
                                     "past sub-catastrophic",
                  html_jnum(N, "n_past_subcatastrophic"));
-        crit_tr(fp, "ligaments of the model (neck)", 100 * html_jnum(N, "p_catastrophic_max"), "%", NAN,
+        crit_tr(out, "ligaments of the model (neck)", 100 * html_jnum(N, "p_catastrophic_max"), "%", NAN,
                 NAN, html_jstr(N, "worst_verdict"), what);
     } else {
-        crit_tr(fp, "ligaments of the model (neck)", NAN, "", NAN, NAN, "limits not available",
+        crit_tr(out, "ligaments of the model (neck)", NAN, "", NAN, NAN, "limits not available",
                 "the report has no injury assessment");
     }
-    fputs("</table>\n", fp);
+    svg_put(out, "</table>\n");
     const char *basis = html_jstr(C, "dummy.basis");
     if (basis)
         html_note(pg, basis);
@@ -387,58 +390,58 @@ static void section_criteria(html_page *pg)
 
 static void section_ligament_table(html_page *pg)
 {
-    FILE *fp = pg->fp;
+    svg_buf *out = &pg->out;
     html_section(pg, "ligament-table", "Ligaments");
     if (!pg->have_limits)
         html_note(pg, HTML_NO_LIMITS);
-    fputs("<table>\n<tr><th>ligament</th><th>type</th><th>level</th><th>side</th>"
-          "<th>peak strain [%]</th><th>at [ms]</th><th>physiological [%]</th>"
-          "<th>sub-catastrophic [%]</th><th>catastrophic [%]</th><th>P(sub-catastrophic) [%]</th>"
-          "<th>P(catastrophic) [%]</th><th>verdict</th></tr>\n", fp);
+    svg_put(out, "<table>\n<tr><th>ligament</th><th>type</th><th>level</th><th>side</th>"
+                 "<th>peak strain [%]</th><th>at [ms]</th><th>physiological [%]</th>"
+                 "<th>sub-catastrophic [%]</th><th>catastrophic [%]</th>"
+                 "<th>P(sub-catastrophic) [%]</th><th>P(catastrophic) [%]</th><th>verdict</th></tr>\n");
     for (int i = 0; i < pg->m->nlig; i++) {
         const nm_ligament *l = &pg->m->lig[i];
         const html_lig *v = &pg->lig[i];
         char a[SVG_NMARKS][32], p[2][32], e[32], t[32];
         for (int k = 0; k < SVG_NMARKS; k++)
             fmt(v->lim_pct[k], a[k], sizeof a[k]);
-        fputs("<tr><td>", fp);
-        nm_html_escape(fp, l->name);
-        fprintf(fp, "</td><td>%s</td><td>", nm_ligament_type_name(l->type));
-        nm_html_escape(fp, l->level);
-        fprintf(fp, "</td><td>%c</td><td class=\"n\">%s</td><td class=\"n\">%s</td>"
-                    "<td class=\"n\">%s</td><td class=\"n\">%s</td><td class=\"n\">%s</td>"
-                    "<td class=\"n\">%s</td><td class=\"n\">%s</td><td class=\"%s\">",
-                l->side, fmt(100 * v->peak, e, sizeof e), fmt(1e3 * v->t_peak, t, sizeof t), a[0],
-                a[1], a[2], fmt(100 * v->p_sub, p[0], sizeof p[0]),
-                fmt(100 * v->p_cat, p[1], sizeof p[1]), status_class(v->verdict));
-        nm_html_escape(fp, v->verdict ? v->verdict : "\xe2\x80\x93");
-        fputs("</td></tr>\n", fp);
+        svg_put(out, "<tr><td>");
+        svg_escape(out, l->name);
+        svg_printf(out, "</td><td>%s</td><td>", nm_ligament_type_name(l->type));
+        svg_escape(out, l->level);
+        svg_printf(out, "</td><td>%c</td><td class=\"n\">%s</td><td class=\"n\">%s</td>"
+                        "<td class=\"n\">%s</td><td class=\"n\">%s</td><td class=\"n\">%s</td>"
+                        "<td class=\"n\">%s</td><td class=\"n\">%s</td><td class=\"%s\">",
+                   l->side, fmt(100 * v->peak, e, sizeof e), fmt(1e3 * v->t_peak, t, sizeof t),
+                   a[0], a[1], a[2], fmt(100 * v->p_sub, p[0], sizeof p[0]),
+                   fmt(100 * v->p_cat, p[1], sizeof p[1]), status_class(v->verdict));
+        svg_escape(out, v->verdict ? v->verdict : "\xe2\x80\x93");
+        svg_put(out, "</td></tr>\n");
     }
-    fputs("</table>\n", fp);
+    svg_put(out, "</table>\n");
     html_section_end(pg);
 }
 
 // the strings of an array as list items
-static void list_strings(FILE *fp, const cJSON *arr)
+static void list_strings(svg_buf *out, const cJSON *arr)
 {
     const cJSON *w;
     cJSON_ArrayForEach(w, arr) {
         if (!cJSON_IsString(w))
             continue;
-        fputs("<li>", fp);
-        nm_html_escape(fp, w->valuestring);
-        fputs("</li>\n", fp);
+        svg_put(out, "<li>");
+        svg_escape(out, w->valuestring);
+        svg_put(out, "</li>\n");
     }
 }
 
 static void section_warnings(html_page *pg)
 {
-    FILE *fp = pg->fp;
+    svg_buf *out = &pg->out;
     html_section(pg, "warnings", "Warnings and notes");
-    fputs("<ul>\n", fp);
-    list_strings(fp, html_jget(pg->src->report, "warnings"));
-    list_strings(fp, html_jget(pg->src->report, "criteria.notes"));
-    fputs("</ul>\n", fp);
+    svg_put(out, "<ul>\n");
+    list_strings(out, html_jget(pg->src->report, "warnings"));
+    list_strings(out, html_jget(pg->src->report, "criteria.notes"));
+    svg_put(out, "</ul>\n");
     html_section_end(pg);
 }
 
@@ -455,13 +458,39 @@ static size_t arena_size(const nm_html_sources *src)
     return n;
 }
 
+// the sections of the page, in order, into pg->out; the first that fails (scratch space,
+// memory) ends the page
+static nm_status page_sections(html_page *pg)
+{
+    page_open(pg);
+    section_summary(pg);
+    section_criteria(pg);
+    nm_status st = html_pulses(pg);
+    if (st == NM_OK)
+        st = html_head(pg);
+    if (st == NM_OK)
+        st = html_strains(pg);
+    if (st == NM_OK)
+        st = html_peaks(pg);
+    if (st == NM_OK)
+        st = html_nij(pg);
+    if (st == NM_OK)
+        st = html_spine(pg);
+    if (st == NM_OK) {
+        section_ligament_table(pg);
+        section_warnings(pg);
+        page_close(pg);
+    }
+    return st;
+}
+
 nm_status nm_html_print(const nm_html_sources *src, FILE *fp, nm_error *err)
 {
     if (!src || !src->report || !src->rec || !src->model || src->rec->n == 0 ||
         src->rec->nlig != src->model->nlig)
         return nm_error_set(err, NM_ERR_USAGE, NULL, 0, "report.html",
                             "a page needs the report, a record of at least one sample and its model");
-    html_page pg = {fp, src, src->rec, src->model, NULL, 0, 0, NULL, NULL, 0, 0, 0, ""};
+    html_page pg = {{0}, src, src->rec, src->model, NULL, 0, 0, NULL, NULL, 0, 0, 0, ""};
     pg.cap = arena_size(src);
     pg.lig = nm_calloc(src->model->nlig > 0 ? (size_t)src->model->nlig : 1, sizeof *pg.lig);
     pg.t_ms = nm_calloc(src->rec->n, sizeof *pg.t_ms);
@@ -471,26 +500,13 @@ nm_status nm_html_print(const nm_html_sources *src, FILE *fp, nm_error *err)
         for (size_t k = 0; k < src->rec->n; k++)
             pg.t_ms[k] = 1e3 * src->rec->t[k];
         lig_views(&pg);
-        page_open(&pg);
-        section_summary(&pg);
-        section_criteria(&pg);
-        st = html_pulses(&pg);
+        st = page_sections(&pg);
     }
+    if (st == NM_OK && pg.out.nomem)
+        st = NM_ERR_NOMEM;
     if (st == NM_OK)
-        st = html_head(&pg);
-    if (st == NM_OK)
-        st = html_strains(&pg);
-    if (st == NM_OK)
-        st = html_peaks(&pg);
-    if (st == NM_OK)
-        st = html_nij(&pg);
-    if (st == NM_OK)
-        st = html_spine(&pg);
-    if (st == NM_OK) {
-        section_ligament_table(&pg);
-        section_warnings(&pg);
-        page_close(&pg);
-    }
+        fwrite(pg.out.s, 1, pg.out.len, fp);
+    svg_buf_free(&pg.out);
     free(pg.lig);
     free(pg.t_ms);
     free(pg.arena);

@@ -4,8 +4,6 @@
 #ifndef NM_REPORT_HTML_PAGE_H
 #define NM_REPORT_HTML_PAGE_H
 
-#include <stdio.h>
-
 #include "neckmon/html.h"
 #include "report/svg.h"
 
@@ -20,7 +18,7 @@ typedef struct {
 } html_lig;
 
 typedef struct {
-    FILE *fp;
+    svg_buf out;                 /* the page as it is made */
     const nm_html_sources *src;
     const nm_run_record *rec;
     const nm_model *m;

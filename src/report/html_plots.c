@@ -151,7 +151,7 @@ static nm_status pulse_plot(html_page *pg, const unit_view *u)
     snprintf(title, sizeof title, "Input %s", u->what);
     snprintf(ylabel, sizeof ylabel, "%s [%s]", u->what, u->unit);
     svg_axes ax = {pg->id, title, "time [ms]", ylabel, W_HALF, H_PLOT, NAN, NAN, NAN, NAN, 0, 0};
-    svg_plot(pg->fp, &ax, s, ns, NULL, 0);
+    svg_plot(&pg->out, &ax, s, ns, NULL, 0);
     return NM_OK;
 }
 
@@ -164,10 +164,10 @@ nm_status html_pulses(html_page *pg)
     } else {
         html_note(pg, "The T1, head and sled channels of the input by role, as read (before any "
                  "filtering), in SAE J211 axes (x forward, z down; + pitch is extension).");
-        fputs("<div class=\"row\">\n", pg->fp);
+        svg_put(&pg->out, "<div class=\"row\">\n");
         for (size_t k = 0; k < sizeof UNITS / sizeof UNITS[0] && st == NM_OK; k++)
             st = pulse_plot(pg, &UNITS[k]);
-        fputs("</div>\n", pg->fp);
+        svg_put(&pg->out, "</div>\n");
     }
     html_section_end(pg);
     return st;
@@ -202,7 +202,7 @@ static nm_status head_pitch_plot(html_page *pg)
     svg_axes ax = {pg->id, "Head pitch relative to T1", "time [ms]",
                    "pitch [deg] (+ extension, - flexion)", W_HALF, H_PLOT, NAN, NAN, NAN, NAN, 0, 0};
     svg_rule zero = {0.0, 0, NULL, "#999", SVG_SOLID};
-    svg_plot(pg->fp, &ax, s, ns, &zero, 1);
+    svg_plot(&pg->out, &ax, s, ns, &zero, 1);
     return NM_OK;
 }
 
@@ -240,7 +240,7 @@ static nm_status head_disp_plot(html_page *pg)
     }
     svg_axes ax = {pg->id, "Head displacement (world)", "time [ms]",
                    "displacement [mm] (x forward, z down)", W_HALF, H_PLOT, NAN, NAN, NAN, NAN, 0, 0};
-    svg_plot(pg->fp, &ax, s, ns, NULL, 0);
+    svg_plot(&pg->out, &ax, s, ns, NULL, 0);
     return NM_OK;
 }
 
@@ -255,11 +255,11 @@ nm_status html_head(html_page *pg)
                    "its own start."
                  : "The input has no measured head kinematics (head.ry, head.x, head.z): the "
                    "model alone.");
-    fputs("<div class=\"row\">\n", pg->fp);
+    svg_put(&pg->out, "<div class=\"row\">\n");
     nm_status st = head_pitch_plot(pg);
     if (st == NM_OK)
         st = head_disp_plot(pg);
-    fputs("</div>\n", pg->fp);
+    svg_put(&pg->out, "</div>\n");
     html_section_end(pg);
     return st;
 }
@@ -328,7 +328,7 @@ static nm_status strain_plot(html_page *pg, int i)
         rules[nr++] = (svg_rule){v->lim_pct[k], 0, rl[k], LEVEL_COLOR[k], k ? SVG_DASHED : SVG_DOTTED};
     }
     svg_axes ax = {pg->id, title, "time [ms]", "strain [%]", 380, 250, NAN, NAN, NAN, NAN, 0, 0};
-    svg_plot(pg->fp, &ax, s, 2, rules, nr);
+    svg_plot(&pg->out, &ax, s, 2, rules, nr);
     return NM_OK;
 }
 
@@ -345,11 +345,11 @@ nm_status html_strains(html_page *pg)
                  : "The ligaments with the highest peak strain. Strain = (l - l0) / l0.");
     if (!pg->have_limits)
         html_note(pg, HTML_NO_LIMITS);
-    fputs("<div class=\"row\">\n", pg->fp);
+    svg_put(&pg->out, "<div class=\"row\">\n");
     nm_status st = NM_OK;
     for (int k = 0; k < n && st == NM_OK; k++)
         st = strain_plot(pg, idx[k]);
-    fputs("</div>\n", pg->fp);
+    svg_put(&pg->out, "</div>\n");
     html_section_end(pg);
     return st;
 }
@@ -460,7 +460,7 @@ nm_status html_peaks(html_page *pg)
     html_next_id(pg, "peaks");
     svg_axes ax = {pg->id, "Peak ligament strain by level", "ligament, grouped by level",
                    "peak strain [%]", 1160, 420, NAN, NAN, NAN, NAN, 0, 0};
-    svg_bars(pg->fp, &ax, bars, (size_t)m->nlig, LEVEL_COLOR, keys, nk);
+    svg_bars(&pg->out, &ax, bars, (size_t)m->nlig, LEVEL_COLOR, keys, nk);
     html_section_end(pg);
     free(order);
     free(bars);
@@ -492,7 +492,7 @@ static nm_status nij_time_plot(html_page *pg, const nm_criteria_result *cr, doub
     svg_rule rule = {limit, 0, lim, "#c62828", SVG_DASHED};
     svg_axes ax = {pg->id, "Nij over time", "time [ms]", "Nij, Nkm [1]", W_HALF, H_PLOT, NAN, NAN,
                    0.0, NAN, 0, 0};
-    svg_plot(pg->fp, &ax, s, cr->h_nkm ? 3 : 2, &rule, 1);
+    svg_plot(&pg->out, &ax, s, cr->h_nkm ? 3 : 2, &rule, 1);
     return NM_OK;
 }
 
@@ -540,7 +540,7 @@ static nm_status nij_plane_plot(html_page *pg, const nm_criteria_result *cr, int
         ax.ymin = lo[1] - py;
         ax.ymax = hi[1] + py;
     }
-    svg_plot(pg->fp, &ax, s, 3, axes0, 2);
+    svg_plot(&pg->out, &ax, s, 3, axes0, 2);
     return NM_OK;
 }
 
@@ -564,13 +564,13 @@ nm_status html_nij(html_page *pg)
                  cr->loads_from_head ? "from inverse dynamics of the head" : "from the load cell",
                  cr->dummy.name);
         html_note(pg, basis);
-        fputs("<div class=\"row\">\n", pg->fp);
+        svg_put(&pg->out, "<div class=\"row\">\n");
         st = nij_time_plot(pg, cr, isfinite(limit) ? limit : 1.0);
         if (isfinite(cr->dummy.tension_N.value + cr->dummy.compression_N.value +
                                     cr->dummy.flexion_Nm.value + cr->dummy.extension_Nm.value))
             for (int zoom = 0; zoom < 2 && st == NM_OK; zoom++)
                 st = nij_plane_plot(pg, cr, zoom);
-        fputs("</div>\n", pg->fp);
+        svg_put(&pg->out, "</div>\n");
     }
     html_section_end(pg);
     return st;
@@ -688,7 +688,7 @@ nm_status html_spine(html_page *pg)
     }
     svg_axes ax = {pg->id, "Spine at chosen instants", "x, forward [mm]", "up, -z [mm]", 600, 560,
                    NAN, NAN, NAN, NAN, 1, 1};
-    svg_plot(pg->fp, &ax, s, ns, NULL, 0);
+    svg_plot(&pg->out, &ax, s, ns, NULL, 0);
     html_section_end(pg);
     return NM_OK;
 }

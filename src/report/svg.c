@@ -1,9 +1,14 @@
-/* The SVG plotter of report.html: frames, ticks, labels, thinned polylines, bars, legends. */
+/* The SVG plotter of report.html: frames, ticks, labels, thinned polylines, bars, legends; and
+ * the buffer the page is written into, with a printf of its own for the plots' numbers (the
+ * coordinates are most of the page, and snprintf's "%.1f" was most of its cost). */
 #include "report/svg.h"
 
-#include "neckmon/html.h"
-
+#include <assert.h>
 #include <math.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define MARGIN_L 66
@@ -16,19 +21,196 @@
 #define THIN_PX 0.7
 #define SVG_MAX_KEYS 16  /* legend entries of a line plot */
 
+/* ================================================================ the buffer */
+
+#define BUF_MIN 65536      /* the first allocation of a buffer, bytes */
+#define TENTHS_MAX 1e9     /* |10 v| below which svg_fmt writes %.1f itself */
+#define TIE_EPS 1e-6       /* |10 v| this close to a half: left to snprintf */
+#define TENTHS_ROOM 16     /* what tenths() may write: a sign, 9 digits, the point, a digit */
+
+void svg_buf_free(svg_buf *b)
+{
+    free(b->s);
+    *b = (svg_buf){0};
+}
+
+// room for n more bytes and the NUL; 0 (and b->nomem) if it cannot grow
+int svg_buf_reserve(svg_buf *b, size_t n)
+{
+    if (b->nomem)
+        return 0;
+    if (b->len + n < b->cap)
+        return 1;
+    size_t cap = b->cap ? b->cap : BUF_MIN;
+    while (cap <= b->len + n && cap < SIZE_MAX / 2)
+        cap *= 2;
+    char *s = cap > b->len + n ? realloc(b->s, cap) : NULL;
+    if (!s) {
+        b->nomem = 1;
+        return 0;
+    }
+    b->s = s;
+    b->cap = cap;
+    return 1;
+}
+
+// n bytes of s, and the NUL after them
+static void put_n(svg_buf *b, const char *s, size_t n)
+{
+    if (!svg_buf_reserve(b, n))
+        return;
+    memcpy(b->s + b->len, s, n);
+    b->len += n;
+    b->s[b->len] = '\0';
+}
+
+void svg_put(svg_buf *b, const char *s)
+{
+    put_n(b, s, strlen(s));
+}
+
+void svg_putc(svg_buf *b, char c)
+{
+    put_n(b, &c, 1);
+}
+
+void svg_escape(svg_buf *b, const char *s)
+{
+    while (s && *s) {
+        size_t n = strcspn(s, "&<>\"");
+        put_n(b, s, n);
+        s += n;
+        switch (*s) {
+        case '&': svg_put(b, "&amp;"); break;
+        case '<': svg_put(b, "&lt;"); break;
+        case '>': svg_put(b, "&gt;"); break;
+        case '"': svg_put(b, "&quot;"); break;
+        default: return;
+        }
+        s++;
+    }
+}
+
+void svg_printf(svg_buf *b, const char *fmt, ...)
+{
+    va_list ap, again;
+    va_start(ap, fmt);
+    va_copy(again, ap);
+    size_t room = b->nomem ? 0 : b->cap - b->len;
+    int n = vsnprintf(room ? b->s + b->len : NULL, room, fmt, ap);
+    if (n < 0)
+        b->nomem = 1;
+    else if ((size_t)n >= room && svg_buf_reserve(b, (size_t)n))
+        vsnprintf(b->s + b->len, b->cap - b->len, fmt, again);
+    if (!b->nomem)
+        b->len += (size_t)n;
+    va_end(again);
+    va_end(ap);
+}
+
+// v as printf's "%.1f" writes it, at p; the end, or NULL where snprintf must do it. printf
+// rounds the exact value half to even; away from a tie, 10 v in floating point (off by under
+// 1e-7 below TENTHS_MAX) rounds as the exact value does. A tie, a huge number and a NAN go to
+// snprintf.
+static char *tenths(char *p, double v)
+{
+    double a = 10.0 * fabs(v), whole = floor(a), frac = a - whole;
+    if (!(a < TENTHS_MAX) || fabs(frac - 0.5) < TIE_EPS)
+        return NULL;
+    unsigned long long u = (unsigned long long)whole + (frac > 0.5), q = u / 10;
+    if (signbit(v))
+        *p++ = '-';
+    int nd = 1;
+    for (unsigned long long r = q; r >= 10; r /= 10)
+        nd++;
+    for (int k = nd - 1; k >= 0; k--, q /= 10)
+        p[k] = (char)('0' + q % 10);
+    p += nd;
+    *p++ = '.';
+    *p++ = (char)('0' + u % 10);
+    return p;
+}
+
+// the buffer ends at p (within its capacity)
+static void end_at(svg_buf *b, char *p)
+{
+    *p = '\0';
+    b->len = (size_t)(p - b->s);
+}
+
+static void put_tenths(svg_buf *b, double v)
+{
+    char *p = svg_buf_reserve(b, TENTHS_ROOM) ? tenths(b->s + b->len, v) : NULL;
+    if (p)
+        end_at(b, p);
+    else
+        svg_printf(b, "%.1f", v);
+}
+
+// "x,y " of a polyline (svg_fmt's "%.1f,%.1f ", without reading a format)
+static void put_point(svg_buf *b, double x, double y)
+{
+    char *p = svg_buf_reserve(b, 2 * TENTHS_ROOM + 2) ? tenths(b->s + b->len, x) : NULL;
+    if (p)
+        *p = ',';
+    char *q = p ? tenths(p + 1, y) : NULL;
+    if (!q) {
+        svg_fmt(b, "%.1f,%.1f ", x, y);
+        return;
+    }
+    *q = ' ';
+    end_at(b, q + 1);
+}
+
+// v as "%d"
+static void put_int(svg_buf *b, int v)
+{
+    char buf[16];
+    int n = snprintf(buf, sizeof buf, "%d", v);
+    put_n(b, buf, n > 0 ? (size_t)n : 0);
+}
+
+void svg_fmt(svg_buf *b, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    for (const char *p = fmt; *p;) {
+        size_t n = strcspn(p, "%");
+        put_n(b, p, n);
+        p += n;
+        if (!*p)
+            break;
+        if (strncmp(p, "%.1f", 4) == 0) {
+            put_tenths(b, va_arg(ap, double));
+            p += 4;
+            continue;
+        }
+        switch (p[1]) {
+        case 's': svg_put(b, va_arg(ap, const char *)); break;
+        case 'd': put_int(b, va_arg(ap, int)); break;
+        case 'c': svg_putc(b, (char)va_arg(ap, int)); break;
+        case '%': svg_putc(b, '%'); break;
+        default: assert(!"svg_fmt: a conversion other than %s %d %c %% %.1f"); va_end(ap); return;
+        }
+        p += 2;
+    }
+    va_end(ap);
+}
+
 /* ================================================================ text */
 
 // <text x y [class] [anchor]>s</text>
-static void text_at(FILE *fp, double x, double y, const char *cls, const char *anchor, const char *s)
+static void text_at(svg_buf *out, double x, double y, const char *cls, const char *anchor,
+                    const char *s)
 {
-    fprintf(fp, "<text x=\"%.1f\" y=\"%.1f\"", x, y);
+    svg_fmt(out, "<text x=\"%.1f\" y=\"%.1f\"", x, y);
     if (cls)
-        fprintf(fp, " class=\"%s\"", cls);
+        svg_fmt(out, " class=\"%s\"", cls);
     if (anchor)
-        fprintf(fp, " text-anchor=\"%s\"", anchor);
-    fputc('>', fp);
-    nm_html_escape(fp, s);
-    fputs("</text>", fp);
+        svg_fmt(out, " text-anchor=\"%s\"", anchor);
+    svg_putc(out, '>');
+    svg_escape(out, s);
+    svg_put(out, "</text>");
 }
 
 static const char *dash_attr(svg_dash d)
@@ -94,10 +276,10 @@ static void data_extent(const svg_series *s, size_t ns, const svg_rule *r, size_
             double x = s[k].x[i], y = s[k].y[i];
             if (!isfinite(x) || !isfinite(y))
                 continue;
-            e[0] = fmin(e[0], x);
-            e[1] = fmax(e[1], x);
-            e[2] = fmin(e[2], y);
-            e[3] = fmax(e[3], y);
+            if (x < e[0]) e[0] = x;
+            if (x > e[1]) e[1] = x;
+            if (y < e[2]) e[2] = y;
+            if (y > e[3]) e[3] = y;
         }
     for (size_t k = 0; k < nr; k++) {
         if (!isfinite(r[k].at))
@@ -150,58 +332,60 @@ static int legend_rows(const svg_key *keys, size_t n, double w)
 }
 
 // <svg>, tall enough for the legend's rows, with its title and the clip path of the plot area
-static void open_svg(FILE *fp, const svg_axes *ax, const frame *f, const svg_key *keys, size_t nk)
+static void open_svg(svg_buf *out, const svg_axes *ax, const frame *f, const svg_key *keys,
+                     size_t nk)
 {
     int height = ax->height + legend_rows(keys, nk, ax->width) * LEGEND_ROW;
-    fprintf(fp, "<svg id=\"%s\" class=\"plot\" width=\"%d\" height=\"%d\" viewBox=\"0 0 %d %d\">",
+    svg_fmt(out, "<svg id=\"%s\" class=\"plot\" width=\"%d\" height=\"%d\" viewBox=\"0 0 %d %d\">",
             ax->id, ax->width, height, ax->width, height);
-    fputs("<title>", fp);
-    nm_html_escape(fp, ax->title);
-    fputs("</title>", fp);
-    fprintf(fp, "<defs><clipPath id=\"%s-clip\"><rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" "
+    svg_put(out, "<title>");
+    svg_escape(out, ax->title);
+    svg_put(out, "</title>");
+    svg_fmt(out, "<defs><clipPath id=\"%s-clip\"><rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" "
                 "height=\"%.1f\"/></clipPath></defs>\n",
             ax->id, f->l, f->t, f->pw, f->ph);
-    text_at(fp, f->l, 18, "ttl", NULL, ax->title);
+    text_at(out, f->l, 18, "ttl", NULL, ax->title);
 }
 
 // the y axis: grid lines, ticks and labels, and the y label
-static void y_axis(FILE *fp, const frame *f, const char *label)
+static void y_axis(svg_buf *out, const frame *f, const char *label)
 {
     double step = nice_step(f->y1 - f->y0, 6);
     char buf[32];
     for (double v = ceil(f->y0 / step - 1e-9) * step; v <= f->y1 + 1e-9 * step; v += step) {
         double y = map_y(f, v);
-        fprintf(fp, "<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>", f->l,
+        svg_fmt(out, "<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>", f->l,
                 y, f->l + f->pw, y);
         tick_label(v, step, buf, sizeof buf);
-        text_at(fp, f->l - 5, y + 4, "tick", "end", buf);
+        text_at(out, f->l - 5, y + 4, "tick", "end", buf);
     }
     double cy = f->t + 0.5 * f->ph;
-    fprintf(fp, "<text class=\"lab\" text-anchor=\"middle\" transform=\"translate(14,%.1f) rotate(-90)\">", cy);
-    nm_html_escape(fp, label);
-    fputs("</text>\n", fp);
+    svg_fmt(out, "<text class=\"lab\" text-anchor=\"middle\" "
+                 "transform=\"translate(14,%.1f) rotate(-90)\">", cy);
+    svg_escape(out, label);
+    svg_put(out, "</text>\n");
 }
 
 // the x axis: grid lines, ticks and labels, and the x label
-static void x_axis(FILE *fp, const frame *f, const char *label)
+static void x_axis(svg_buf *out, const frame *f, const char *label)
 {
     double step = nice_step(f->x1 - f->x0, (int)fmax(3.0, f->pw / 80.0));
     char buf[32];
     for (double v = ceil(f->x0 / step - 1e-9) * step; v <= f->x1 + 1e-9 * step; v += step) {
         double x = map_x(f, v);
-        fprintf(fp, "<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>", x,
+        svg_fmt(out, "<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>", x,
                 f->t, x, f->t + f->ph);
         tick_label(v, step, buf, sizeof buf);
-        text_at(fp, x, f->t + f->ph + 15, "tick", "middle", buf);
+        text_at(out, x, f->t + f->ph + 15, "tick", "middle", buf);
     }
-    text_at(fp, f->l + 0.5 * f->pw, f->t + f->ph + 33, "lab", "middle", label);
-    fputc('\n', fp);
+    text_at(out, f->l + 0.5 * f->pw, f->t + f->ph + 33, "lab", "middle", label);
+    svg_putc(out, '\n');
 }
 
 // the box around the plot area
-static void plot_box(FILE *fp, const frame *f)
+static void plot_box(svg_buf *out, const frame *f)
 {
-    fprintf(fp, "<rect class=\"box\" x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\"/>\n",
+    svg_fmt(out, "<rect class=\"box\" x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\"/>\n",
             f->l, f->t, f->pw, f->ph);
 }
 
@@ -210,18 +394,18 @@ static void plot_box(FILE *fp, const frame *f)
 typedef enum { EMIT_POINTS = 0, EMIT_MARKERS } emit_mode;
 
 // one kept point: a polyline coordinate pair or a dot
-static void emit(FILE *fp, emit_mode mode, const char *color, double px, double py)
+static void emit(svg_buf *out, emit_mode mode, const char *color, double px, double py)
 {
     switch (mode) {
-    case EMIT_POINTS: fprintf(fp, "%.1f,%.1f ", px, py); break;
+    case EMIT_POINTS: put_point(out, px, py); break;
     case EMIT_MARKERS:
-        fprintf(fp, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>", px, py, color);
+        svg_fmt(out, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>", px, py, color);
         break;
     }
 }
 
 // the points [a, b) of a finite run, thinned (see svg.h)
-static void thin_run(FILE *fp, const frame *f, const svg_series *s, size_t a, size_t b,
+static void thin_run(svg_buf *out, const frame *f, const svg_series *s, size_t a, size_t b,
                      emit_mode mode)
 {
     int monotonic = 1;
@@ -233,7 +417,7 @@ static void thin_run(FILE *fp, const frame *f, const svg_series *s, size_t a, si
             double px = map_x(f, s->x[i]), py = map_y(f, s->y[i]);
             if (i + 1 < b && i > a && hypot(px - lx, py - ly) < THIN_PX)
                 continue;
-            emit(fp, mode, s->color, px, py);
+            emit(out, mode, s->color, px, py);
             lx = px;
             ly = py;
         }
@@ -252,12 +436,12 @@ static void thin_run(FILE *fp, const frame *f, const svg_series *s, size_t a, si
         size_t keep[4] = {first, lo < hi ? lo : hi, lo < hi ? hi : lo, last};
         for (int k = 0; k < 4; k++)
             if (k == 0 || keep[k] != keep[k - 1])
-                emit(fp, mode, s->color, map_x(f, s->x[keep[k]]), map_y(f, s->y[keep[k]]));
+                emit(out, mode, s->color, map_x(f, s->x[keep[k]]), map_y(f, s->y[keep[k]]));
     }
 }
 
 // a series: one polyline per finite run, then its dots
-static void draw_series(FILE *fp, const frame *f, const svg_series *s)
+static void draw_series(svg_buf *out, const frame *f, const svg_series *s)
 {
     for (int pass = 0; pass < 2; pass++) {
         emit_mode mode = pass == 0 ? EMIT_POINTS : EMIT_MARKERS;
@@ -273,18 +457,19 @@ static void draw_series(FILE *fp, const frame *f, const svg_series *s)
             if (i == a)
                 continue;
             if (mode == EMIT_POINTS)
-                fprintf(fp, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.6\"%s points=\"",
+                svg_fmt(out, "<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"1.6\"%s "
+                             "points=\"",
                         s->color, dash_attr(s->dash));
-            thin_run(fp, f, s, a, i, mode);
+            thin_run(out, f, s, a, i, mode);
             if (mode == EMIT_POINTS)
-                fputs("\"/>", fp);
+                svg_put(out, "\"/>");
         }
-        fputc('\n', fp);
+        svg_putc(out, '\n');
     }
 }
 
 // a rule across the plot, with its label at the right end (or at the top when vertical)
-static void draw_rule(FILE *fp, const frame *f, const svg_rule *r)
+static void draw_rule(svg_buf *out, const frame *f, const svg_rule *r)
 {
     if (!isfinite(r->at))
         return;
@@ -298,42 +483,42 @@ static void draw_rule(FILE *fp, const frame *f, const svg_rule *r)
         x2 = f->l + f->pw;
         y1 = y2 = map_y(f, r->at);
     }
-    fprintf(fp, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" "
+    svg_fmt(out, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" "
                 "stroke-width=\"1.2\"%s/>",
             x1, y1, x2, y2, r->color, dash_attr(r->dash));
     if (!r->label)
         return;
-    fprintf(fp, "<text class=\"rule\" style=\"fill:%s\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"%s\">",
+    svg_fmt(out, "<text class=\"rule\" style=\"fill:%s\" x=\"%.1f\" y=\"%.1f\" text-anchor=\"%s\">",
             r->color, r->vertical ? x1 + 3 : x2 - 3, r->vertical ? y1 + 11 : y1 - 3,
             r->vertical ? "start" : "end");
-    nm_html_escape(fp, r->label);
-    fputs("</text>\n", fp);
+    svg_escape(out, r->label);
+    svg_put(out, "</text>\n");
 }
 
 /* ================================================================ legends */
 
 // the sample of a legend entry at (x, y): a line, a box or a mark
-static void key_sample(FILE *fp, double x, double y, svg_key_kind kind, const char *color,
+static void key_sample(svg_buf *out, double x, double y, svg_key_kind kind, const char *color,
                        svg_dash dash, int dot)
 {
     switch (kind) {
     case SVG_KEY_BOX:
-        fprintf(fp, "<rect x=\"%.1f\" y=\"%.1f\" width=\"20\" height=\"9\" fill=\"%s\"/>", x,
+        svg_fmt(out, "<rect x=\"%.1f\" y=\"%.1f\" width=\"20\" height=\"9\" fill=\"%s\"/>", x,
                 y - 8, color);
         break;
     case SVG_KEY_LINE:
     case SVG_KEY_MARK:
-        fprintf(fp, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" "
+        svg_fmt(out, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" "
                     "stroke-width=\"%s\"%s/>",
                 x, y - 4, x + 20, y - 4, color, kind == SVG_KEY_MARK ? "3" : "1.6", dash_attr(dash));
         break;
     }
     if (dot)
-        fprintf(fp, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>", x + 10, y - 4, color);
+        svg_fmt(out, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>", x + 10, y - 4, color);
 }
 
 // the legend under the x label, in rows (the wrapping of legend_rows), then </svg>
-static void close_with_legend(FILE *fp, const svg_axes *ax, const svg_key *keys, size_t nk)
+static void close_with_legend(svg_buf *out, const svg_axes *ax, const svg_key *keys, size_t nk)
 {
     double x = MARGIN_L, y = ax->height - 4;
     for (size_t i = 0; i < nk; i++) {
@@ -342,16 +527,16 @@ static void close_with_legend(FILE *fp, const svg_axes *ax, const svg_key *keys,
             x = MARGIN_L;
             y += LEGEND_ROW;
         }
-        key_sample(fp, x, y, keys[i].kind, keys[i].color, keys[i].dash, keys[i].dot);
-        text_at(fp, x + 25, y, "leg", NULL, keys[i].label);
+        key_sample(out, x, y, keys[i].kind, keys[i].color, keys[i].dash, keys[i].dot);
+        text_at(out, x + 25, y, "leg", NULL, keys[i].label);
         x += iw;
     }
-    fputs("</svg>\n", fp);
+    svg_put(out, "</svg>\n");
 }
 
 /* ================================================================ the plots */
 
-void svg_plot(FILE *fp, const svg_axes *ax, const svg_series *s, size_t ns, const svg_rule *r,
+void svg_plot(svg_buf *out, const svg_axes *ax, const svg_series *s, size_t ns, const svg_rule *r,
               size_t nr)
 {
     frame f = {MARGIN_L, MARGIN_T, ax->width - MARGIN_L - MARGIN_R,
@@ -364,20 +549,20 @@ void svg_plot(FILE *fp, const svg_axes *ax, const svg_series *s, size_t ns, cons
     for (size_t k = 0; k < ns && nk < SVG_MAX_KEYS; k++)
         if (s[k].label)
             keys[nk++] = (svg_key){s[k].label, s[k].color, SVG_KEY_LINE, s[k].dash, s[k].markers};
-    open_svg(fp, ax, &f, keys, nk);
-    y_axis(fp, &f, ax->ylabel);
-    x_axis(fp, &f, ax->xlabel);
-    fprintf(fp, "<g clip-path=\"url(#%s-clip)\">\n", ax->id);
+    open_svg(out, ax, &f, keys, nk);
+    y_axis(out, &f, ax->ylabel);
+    x_axis(out, &f, ax->xlabel);
+    svg_fmt(out, "<g clip-path=\"url(#%s-clip)\">\n", ax->id);
     for (size_t k = 0; k < nr; k++)
-        draw_rule(fp, &f, &r[k]);
+        draw_rule(out, &f, &r[k]);
     for (size_t k = 0; k < ns; k++)
-        draw_series(fp, &f, &s[k]);
-    fputs("</g>", fp);
-    plot_box(fp, &f);
-    close_with_legend(fp, ax, keys, nk);
+        draw_series(out, &f, &s[k]);
+    svg_put(out, "</g>");
+    plot_box(out, &f);
+    close_with_legend(out, ax, keys, nk);
 }
 
-void svg_bars(FILE *fp, const svg_axes *ax, const svg_bar *b, size_t n,
+void svg_bars(svg_buf *out, const svg_axes *ax, const svg_bar *b, size_t n,
               const char *const mark_color[SVG_NMARKS], const svg_key *keys, size_t nk)
 {
     frame f = {MARGIN_L, MARGIN_T, ax->width - MARGIN_L - MARGIN_R,
@@ -398,45 +583,45 @@ void svg_bars(FILE *fp, const svg_axes *ax, const svg_bar *b, size_t n,
     f.y0 = isfinite(ax->ymin) ? ax->ymin : lo;
     f.y1 = isfinite(ax->ymax) ? ax->ymax : (isfinite(hi) ? 1.05 * hi : 1.0);
     open_range(&f.y0, &f.y1);
-    open_svg(fp, ax, &f, keys, nk);
-    y_axis(fp, &f, ax->ylabel);
+    open_svg(out, ax, &f, keys, nk);
+    y_axis(out, &f, ax->ylabel);
     // a slot per bar and one empty slot between groups
     double slot = f.pw / (double)(n + (ngroups ? ngroups - 1 : 0) + 1), bw = fmax(1.0, 0.72 * slot);
     double x = f.l + 0.5 * slot, y0 = map_y(&f, fmax(f.y0, 0.0)), gx = x;
     for (size_t i = 0; i < n; i++) {
         if (i > 0 && strcmp(b[i].group, b[i - 1].group) != 0) {
             x += slot;
-            fprintf(fp, "<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>",
+            svg_fmt(out, "<line class=\"grid\" x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\"/>",
                     x - 0.5 * slot, f.t, x - 0.5 * slot, f.t + f.ph + 58);
         }
         if (i == 0 || strcmp(b[i].group, b[i - 1].group) != 0)
             gx = x;
         double v = isfinite(b[i].value) ? b[i].value : 0.0, yv = map_y(&f, v);
-        fprintf(fp, "<rect class=\"bar\" x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" "
+        svg_fmt(out, "<rect class=\"bar\" x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" "
                     "fill=\"%s\">",
                 x, fmin(y0, yv), bw, fabs(y0 - yv), b[i].color);
         if (b[i].tip) {
-            fputs("<title>", fp);
-            nm_html_escape(fp, b[i].tip);
-            fputs("</title>", fp);
+            svg_put(out, "<title>");
+            svg_escape(out, b[i].tip);
+            svg_put(out, "</title>");
         }
-        fputs("</rect>", fp);
+        svg_put(out, "</rect>");
         for (int k = 0; k < SVG_NMARKS; k++)
             if (isfinite(b[i].mark[k]))
-                fprintf(fp, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" "
+                svg_fmt(out, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" "
                             "stroke-width=\"2.5\"/>",
                         x, map_y(&f, b[i].mark[k]), x + bw, map_y(&f, b[i].mark[k]),
                         mark_color[k]);
-        fprintf(fp, "<text class=\"blab\" text-anchor=\"end\" transform=\"translate(%.1f,%.1f) "
+        svg_fmt(out, "<text class=\"blab\" text-anchor=\"end\" transform=\"translate(%.1f,%.1f) "
                     "rotate(-90)\">",
                 x + 0.5 * bw + 3, f.t + f.ph + 5);
-        nm_html_escape(fp, b[i].label);
-        fputs("</text>\n", fp);
+        svg_escape(out, b[i].label);
+        svg_put(out, "</text>\n");
         if (i + 1 == n || strcmp(b[i].group, b[i + 1].group) != 0)
-            text_at(fp, 0.5 * (gx + x + bw), f.t + f.ph + 58, "glab", "middle", b[i].group);
+            text_at(out, 0.5 * (gx + x + bw), f.t + f.ph + 58, "glab", "middle", b[i].group);
         x += slot;
     }
-    text_at(fp, f.l + 0.5 * f.pw, f.t + f.ph + 76, "lab", "middle", ax->xlabel);
-    plot_box(fp, &f);
-    close_with_legend(fp, ax, keys, nk);
+    text_at(out, f.l + 0.5 * f.pw, f.t + f.ph + 76, "lab", "middle", ax->xlabel);
+    plot_box(out, &f);
+    close_with_legend(out, ax, keys, nk);
 }

@@ -11,12 +11,39 @@
  *
  * Layout: the plot area sits in a frame of fixed margins (title above, x label below, y label
  * left); the legend goes under the x label, wrapped into as many rows as it needs, so it never
- * covers data. Text is escaped (nm_html_escape). */
+ * covers data. Text is escaped (as nm_html_escape does).
+ *
+ * The plots are written into a buffer in memory (svg_buf), which the page writes out at once;
+ * the page's own text goes into the same buffer. */
 #ifndef NM_REPORT_SVG_H
 #define NM_REPORT_SVG_H
 
 #include <stddef.h>
-#include <stdio.h>
+
+/* ================================================================ the buffer */
+
+/* text in memory: len bytes at s, NUL-terminated once anything is written. It grows as it
+ * needs; a growth that fails sets nomem, and what follows is dropped. Zero it to start. */
+typedef struct {
+    char *s;
+    size_t len, cap;
+    int nomem;
+} svg_buf;
+
+void svg_buf_free(svg_buf *b);
+/* room for n more bytes; 0 (and nomem) if the buffer cannot grow */
+int svg_buf_reserve(svg_buf *b, size_t n);
+void svg_put(svg_buf *b, const char *s);
+void svg_putc(svg_buf *b, char c);
+/* s with & < > " escaped, for HTML text and attribute values (s may be NULL) */
+void svg_escape(svg_buf *b, const char *s);
+/* printf onto b (any conversion; the page's text) */
+void svg_printf(svg_buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* the plots' fast printf: the conversions %s %d %c %% and %.1f only, each written as printf
+ * writes it (a coordinate to 0.1 px) */
+void svg_fmt(svg_buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* ================================================================ the plots */
 
 typedef enum { SVG_SOLID = 0, SVG_DASHED, SVG_DOTTED } svg_dash;
 
@@ -52,7 +79,7 @@ typedef struct {
 } svg_axes;
 
 /* a line or x-y plot of ns series with nr rules */
-void svg_plot(FILE *fp, const svg_axes *ax, const svg_series *s, size_t ns, const svg_rule *r,
+void svg_plot(svg_buf *out, const svg_axes *ax, const svg_series *s, size_t ns, const svg_rule *r,
               size_t nr);
 
 #define SVG_NMARKS 3
@@ -79,7 +106,7 @@ typedef struct {
 
 /* a bar chart of n bars: mark k drawn in mark_color[k]; keys make the legend. ax->xlabel names
  * the groups; the x range is not used. */
-void svg_bars(FILE *fp, const svg_axes *ax, const svg_bar *b, size_t n,
+void svg_bars(svg_buf *out, const svg_axes *ax, const svg_bar *b, size_t n,
               const char *const mark_color[SVG_NMARKS], const svg_key *keys, size_t nk);
 
 #endif

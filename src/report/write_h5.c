@@ -45,16 +45,42 @@ static nm_status h5_group(void *ctx, const char *path)
     return NM_OK;
 }
 
+// a string attribute key = value on the open object obj
+static herr_t attr_text(hid_t obj, const char *key, const char *value)
+{
+    hid_t t = H5Tcopy(H5T_C_S1), sp = H5Screate(H5S_SCALAR), a = -1;
+    herr_t rc = -1;
+    if (t >= 0 && sp >= 0 && H5Tset_size(t, strlen(value) + 1) >= 0 &&
+        (a = H5Acreate2(obj, key, t, sp, H5P_DEFAULT, H5P_DEFAULT)) >= 0)
+        rc = H5Awrite(a, t, value);
+    if (a >= 0)
+        H5Aclose(a);
+    if (sp >= 0)
+        H5Sclose(sp);
+    if (t >= 0)
+        H5Tclose(t);
+    return rc;
+}
+
 // a rows x cols (cols 0: 1-D) double dataset with a unit attribute
 static nm_status h5_matrix(void *ctx, const char *path, const double *data, size_t rows,
                            size_t cols, const char *unit)
 {
     h5_out *o = ctx;
     hsize_t dims[2] = {rows, cols};
-    if (H5LTmake_dataset_double(o->file, path, cols ? 2 : 1, dims, data) < 0 ||
-        H5LTset_attribute_string(o->file, path, "unit", unit) < 0)
-        return h5_fail(o, path);
-    return NM_OK;
+    hid_t sp = H5Screate_simple(cols ? 2 : 1, dims, NULL), ds = -1;
+    nm_status st = NM_OK;
+    if (sp < 0 ||
+        (ds = H5Dcreate2(o->file, path, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT,
+                         H5P_DEFAULT)) < 0 ||
+        H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0 ||
+        attr_text(ds, "unit", unit) < 0)
+        st = h5_fail(o, path);
+    if (ds >= 0)
+        H5Dclose(ds);
+    if (sp >= 0)
+        H5Sclose(sp);
+    return st;
 }
 
 // n fixed-length strings (string i at base + i * stride, len bytes) with a unit attribute
@@ -76,6 +102,8 @@ static nm_status h5_strings(void *ctx, const char *path, const char *base, size_
         (ds = H5Dcreate2(o->file, path, t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT)) < 0 ||
         (n && H5Dwrite(ds, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) < 0))
         st = h5_fail(o, path);
+    if (st == NM_OK && attr_text(ds, "unit", unit) < 0)
+        st = h5_fail(o, path);
     if (ds >= 0)
         H5Dclose(ds);
     if (sp >= 0)
@@ -83,8 +111,6 @@ static nm_status h5_strings(void *ctx, const char *path, const char *base, size_
     if (t >= 0)
         H5Tclose(t);
     free(buf);
-    if (st == NM_OK && H5LTset_attribute_string(o->file, path, "unit", unit) < 0)
-        st = h5_fail(o, path);
     return st;
 }
 
@@ -114,7 +140,17 @@ nm_status nm_run_write_timeseries(const nm_run_record *r, const nm_model *m,
     char tmp[1200];
     nm_atomic_tmp_name(path, tmp, sizeof tmp);
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-    h5_out o = {H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), path, err};
+    /* the file is built in memory and written out once at close (the core driver with a
+     * backing store): some hundred datasets and attributes without a write each */
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    if (fapl < 0 || H5Pset_fapl_core(fapl, (size_t)1 << 20, 1) < 0) {
+        h5_out e = {-1, path, err};
+        if (fapl >= 0)
+            H5Pclose(fapl);
+        return h5_fail(&e, NULL);
+    }
+    h5_out o = {H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, fapl), path, err};
+    H5Pclose(fapl);
     if (o.file < 0)
         return h5_fail(&o, NULL);
     const nm_layout_sink sink = {&o, h5_group, h5_matrix, h5_strings, h5_attr_text,

@@ -36,6 +36,9 @@ struct nm_sim {
     int *root_lig, *root_dir, *root_info;
     double *root_level, *root_time; /* n_roots; root_time[n_watch + i] is ligament i's rupture */
     unsigned char *root_done;
+    double *root_strain;    /* nlig: a root evaluation's strains, each ligament's once */
+    unsigned *root_gen;     /* nlig: the evaluation root_strain[i] belongs to */
+    unsigned root_call;
     long root_returns;
     nm_sim_stats before; /* the counters of integrations before a restart (CVodeReInit zeroes them) */
     int nfree, free_body[NM_NBODY], slot[NM_NBODY]; /* slot: state offset of a free body, -1 if prescribed */
@@ -61,16 +64,16 @@ nm_sim_options nm_sim_defaults(void)
     nm_sim_options o;
     memset(&o, 0, sizeof o);
     /* the fastest configuration found that meets issue 4's accuracy (0.01 deg in peak head
-     * rotation, 1e-3 in peak ligament strain against stock BDF dense at rtol 1e-9) on
-     * bench_pulse's 15 g, 300 ms pulse, with a margin: peak pitch errors under 0.001 deg for 32
-     * different initial steps. atol_scale 1 (1e-3 rad/s) lets the head's rotation drift near
-     * its peak, where w crosses 0 (errors to 0.04 deg, like the stock solvers' 0.02-0.03 deg at
-     * rtol 1e-4 and 1e-5). Its neighbours (rtol 1e-5 to 1.2e-5, atol_scale 0.2 to 0.3) are as
-     * accurate and up to 6 % faster; this one also passes test_dyn's rigid-rotation test, whose
-     * outcome depends on the step sequence: the test needs numerical damping, as the exact
-     * solution of its chain still rings at 1.5 s (a 19 Hz mode, damping ratio 0.007). */
+     * rotation, 1e-3 in peak ligament strain, against a tight reference) on real tests:
+     * tools/solver_accuracy.py over the 20 NBDL volunteer tests, muscles passive and active,
+     * against bdf-schur at rtol 1e-9 (README "Speed"). The error is set by the absolute
+     * tolerances: rtol 1e-4 at atol_scale 0.2 gives at worst 0.0072 deg and 4.5e-4 strain (the
+     * earlier default rtol 1e-5: 0.0093 deg, 2.5e-4, with 24 % more steps); atol_scale 0.5
+     * (0.023 deg) and rtol 3e-4 (0.0089 deg, 9.0e-4) leave too little margin; atol_scale 1
+     * (1e-3 rad/s) lets the head's rotation drift near its peak, where w crosses 0. On
+     * bench_pulse's 15 g, 300 ms pulse the same holds (bench_pulse prints both). */
     o.solver = NM_SOLVER_BDF_SCHUR;
-    o.rtol = 1e-5;
+    o.rtol = 1e-4;
     o.atol_scale = 0.2;
     o.max_step = 0.0;
     o.max_steps = 100000;
@@ -89,6 +92,14 @@ const char *nm_solver_name(nm_solver s)
     case NM_SOLVER_BDF_SCHUR: return "bdf-schur";
     default: return "unknown";
     }
+}
+
+int nm_solver_parse(const char *name)
+{
+    for (int k = 0; k < NM_SOLVER_NTYPES; k++)
+        if (strcmp(name, nm_solver_name((nm_solver)k)) == 0)
+            return k;
+    return -1;
 }
 
 nm_status nm_sim_create(const nm_model *m, const nm_sim_options *opt, nm_sim **out, nm_error *err)
@@ -139,6 +150,8 @@ void nm_sim_free(nm_sim *s)
         return;
     solver_free(s);
     free(s->root_lig);
+    free(s->root_strain);
+    free(s->root_gen);
     if (s->sun)
         SUNContext_Free(&s->sun);
     nm_dyn_free(&s->dyn);
@@ -444,8 +457,19 @@ nm_status nm_sim_watch_strains(nm_sim *s, size_t n, const int *lig, const double
     size_t ints = 3 * nr * sizeof(int), dbl = 2 * nr * sizeof(double);
     ints = (ints + sizeof(double) - 1) / sizeof(double) * sizeof(double);
     char *mem = nm_calloc(1, ints + dbl + nr + 1);
-    if (!mem)
+    double *rs = nm_calloc((size_t)nl + 1, sizeof *rs);
+    unsigned *rg = nm_calloc((size_t)nl + 1, sizeof *rg);
+    if (!mem || !rs || !rg) {
+        free(mem);
+        free(rs);
+        free(rg);
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
+    }
+    free(s->root_strain);
+    free(s->root_gen);
+    s->root_strain = rs;
+    s->root_gen = rg;
+    s->root_call = 0;
     free(s->root_lig);
     s->root_lig = (int *)mem;
     s->root_dir = s->root_lig + nr;
@@ -502,19 +526,28 @@ static int roots(sunrealtype t, N_Vector y, sunrealtype *g, void *user)
         quat_to_mat(qn, R[b]);
         memcpy(r[b], rb, sizeof r[b]);
     }
+    if (++s->root_call == 0) { // the counter wrapped: no strain is this evaluation's
+        memset(s->root_gen, 0, (size_t)s->m->nlig * sizeof *s->root_gen);
+        s->root_call = 1;
+    }
     for (int w = 0; w < s->n_roots; w++) {
-        const nm_ligament *l = &s->m->lig[s->root_lig[w]];
-        if (s->root_done[w] || !s->dyn.lig_active[s->root_lig[w]]) {
+        int i = s->root_lig[w];
+        if (s->root_done[w] || !s->dyn.lig_active[i]) {
             g[w] = 1.0;
             continue;
         }
-        double xa[3], xb[3], d[3];
-        m3_mul_v(R[l->body_a], l->pa, xa);
-        v3_add(xa, r[l->body_a], xa);
-        m3_mul_v(R[l->body_b], l->pb, xb);
-        v3_add(xb, r[l->body_b], xb);
-        v3_sub(xb, xa, d);
-        g[w] = (v3_norm(d) - l->l0) / l->l0 - s->root_level[w];
+        if (s->root_gen[i] != s->root_call) { // the strain of ligament i, once per evaluation
+            const nm_ligament *l = &s->m->lig[i];
+            double xa[3], xb[3], d[3];
+            m3_mul_v(R[l->body_a], l->pa, xa);
+            v3_add(xa, r[l->body_a], xa);
+            m3_mul_v(R[l->body_b], l->pb, xb);
+            v3_add(xb, r[l->body_b], xb);
+            v3_sub(xb, xa, d);
+            s->root_strain[i] = (v3_norm(d) - l->l0) / l->l0;
+            s->root_gen[i] = s->root_call;
+        }
+        g[w] = s->root_strain[i] - s->root_level[w];
     }
     return 0;
 }

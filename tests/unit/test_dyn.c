@@ -20,6 +20,7 @@ static void curve_asym(nm_curve *c, double k1, double k2, double span)
         c->x[i] = x;
         c->y[i] = k * x * (1 + 2 * fabs(x) / span); // stiffening
     }
+    nm_curve_prepare(c);
 }
 
 /* a synthetic 9-body chain: T1 at the origin, bodies 20 mm apart upward (-z), head on top;

@@ -142,6 +142,7 @@ static void set_linear(nm_curve *c, double slope)
     c->y[0] = -slope;
     c->y[1] = 0;
     c->y[2] = slope;
+    nm_curve_prepare(c);
 }
 
 /* two joints with the same linear stiffness k in every translation (isotropic) and stiff in

@@ -6,7 +6,7 @@
  * no reference to the network, axis labels with units, the bar of a ligament equal to the
  * record's peak, limits and verdicts drawn when the report has them and "limits not available"
  * when it has not. The plotter's thinning is checked on its own: extremes kept, points bounded
- * by the pixels. */
+ * by the pixels; and its buffer: its own "%.1f" writes what printf writes, ties included. */
 #include <cjson/cJSON.h>
 #include <math.h>
 #include <unistd.h>
@@ -358,11 +358,11 @@ static size_t polyline_points(const char *s, double *x, double *y, size_t max)
 // the svg of one series into *out (caller frees)
 static void plot_to_text(const svg_axes *ax, const svg_series *s, char **out)
 {
-    size_t len = 0;
-    FILE *fp = open_memstream(out, &len);
-    assert_non_null(fp);
-    svg_plot(fp, ax, s, 1, NULL, 0);
-    fclose(fp);
+    svg_buf b = {0};
+    svg_plot(&b, ax, s, 1, NULL, 0);
+    assert_false(b.nomem);
+    assert_non_null(b.s);
+    *out = b.s;
 }
 
 static void test_thinning_keeps_a_one_sample_spike_and_four_points_a_column(void **state)
@@ -439,6 +439,71 @@ static void test_thinning_of_a_trajectory_keeps_points_apart(void **state)
     free(y);
 }
 
+/* ---------------------------------------------------------------- the buffer */
+
+// svg_fmt's "%.1f" against printf's for v, -v and the neighbours of v
+static void assert_tenths_as_printf(double v)
+{
+    const double w[4] = {v, -v, nextafter(v, INFINITY), nextafter(v, -INFINITY)};
+    for (int k = 0; k < 4; k++) {
+        char want[1200]; /* three numbers of up to 310 digits */
+        snprintf(want, sizeof want, "<%.1f|%.1f,%.1f >", w[k], w[k], 0.5 * w[k]);
+        svg_buf b = {0};
+        svg_fmt(&b, "<%.1f|%.1f,%.1f >", w[k], w[k], 0.5 * w[k]);
+        assert_false(b.nomem);
+        if (strcmp(b.s, want) != 0)
+            fail_msg("%.17g: svg_fmt wrote %s, printf %s", w[k], b.s, want);
+        svg_buf_free(&b);
+    }
+}
+
+static void test_fast_tenths_write_what_printf_writes(void **state)
+{
+    (void)state;
+    // ties and near ties of the rounding (half to even on the exact binary value), signed
+    // zeros, the rounding to a new digit, the edge of the fast path, and what is not a number
+    static const double EDGE[] = {0.0, 0.05, 0.15, 0.25, 0.35, 0.45, 0.04, 0.95, 9.95, 99.95,
+                                  2.5, 1.25, 0.125, 1e-300, 0.0499999999, 123.45, 1234.5678,
+                                  999999.95, 99999999.95, 1e8, 1e9, 1e10, 4.2e17, 1e300,
+                                  INFINITY, NAN};
+    for (size_t i = 0; i < sizeof EDGE / sizeof EDGE[0]; i++)
+        assert_tenths_as_printf(EDGE[i]);
+    // pixel coordinates and others: every quarter of a tenth up to 2000 px, and random ones
+    for (int i = 0; i <= 80000; i++)
+        assert_tenths_as_printf(0.025 * i);
+    unsigned seed = 12345;
+    for (int i = 0; i < 200000; i++) {
+        seed = seed * 1103515245u + 12345u;
+        double u = (double)(seed >> 8) / (double)(1u << 24);
+        assert_tenths_as_printf(pow(10.0, 12.0 * u - 4.0));
+    }
+}
+
+static void test_buffer_grows_and_formats_text(void **state)
+{
+    (void)state;
+    enum { N = 50000 };
+    svg_buf b = {0};
+    for (int i = 0; i < N; i++)
+        svg_fmt(&b, "<a id=\"%s\" n=\"%d\" c=\"%c\">%%</a>", "x&y", i - N / 2, 'q');
+    svg_printf(&b, "[%5.2e|%-4s]", 12345.678, "ab");
+    svg_escape(&b, "a<b>&\"c\"");
+    assert_false(b.nomem);
+    assert_int_equal(b.len, strlen(b.s));
+    char line[96];
+    size_t at = 0;
+    for (int i = 0; i < N; i++) {
+        int n = snprintf(line, sizeof line, "<a id=\"%s\" n=\"%d\" c=\"%c\">%%</a>", "x&y",
+                         i - N / 2, 'q');
+        assert_memory_equal(b.s + at, line, (size_t)n);
+        at += (size_t)n;
+    }
+    assert_string_equal(b.s + at, "[1.23e+04|ab  ]a&lt;b&gt;&amp;&quot;c&quot;");
+    svg_buf_free(&b);
+    assert_null(b.s);
+    assert_int_equal(b.len, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -452,6 +517,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_write_is_atomic_and_refuses_bad_sources, setup, teardown),
         cmocka_unit_test(test_thinning_keeps_a_one_sample_spike_and_four_points_a_column),
         cmocka_unit_test(test_thinning_of_a_trajectory_keeps_points_apart),
+        cmocka_unit_test(test_fast_tenths_write_what_printf_writes),
+        cmocka_unit_test(test_buffer_grows_and_formats_text),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -36,6 +36,7 @@ static void stiffening(nm_curve *c, double k1, double k2, double span)
         c->x[i] = x;
         c->y[i] = k * x * (1 + 3 * fabs(x) / span);
     }
+    nm_curve_prepare(c);
 }
 
 /* nine bodies stacked 18 mm apart (head 40 mm above C1), tilted joints, and per level three

@@ -814,11 +814,23 @@ static void test_curve_eval_interpolates_monotone_and_extends_linearly(void **st
     nm_curve line = {.n = 2, .x = {0, 2}, .y = {0, 3}};
     nm_assert_near(nm_curve_eval(&line, 5, &s), 7.5, 1e-12);
     nm_assert_near(s, 1.5, 1e-12);
-    /* every curve of the male50 deck */
+    /* every curve of the male50 deck; the parser prepared their slopes, and the prepared curve
+     * gives what the same curve unprepared (slopes computed per call) gives, to the bit */
     nm_model *m = load_male50();
     for (int j = 0; j < NM_NJOINT; j++)
-        for (int k = 0; k < 6; k++)
-            check_curve(&m->joint[j].curve[k]);
+        for (int k = 0; k < 6; k++) {
+            const nm_curve *pc = &m->joint[j].curve[k];
+            check_curve(pc);
+            assert_int_equal(pc->prepared, 1);
+            nm_curve u = *pc;
+            u.prepared = 0;
+            double lo = pc->x[0], span = pc->x[pc->n - 1] - lo;
+            for (int i = -10; i <= 110; i++) {
+                double x = lo + span * i / 100.0, sp, su;
+                double yp = nm_curve_eval(pc, x, &sp), yu = nm_curve_eval(&u, x, &su);
+                assert_true(yp == yu && sp == su);
+            }
+        }
     nm_model_free(m);
 }
 
