@@ -441,6 +441,8 @@ static void print_summary(const char *dir, const run_opts *o, const nm_model *m,
     printf("output: %s/report.json, %s/timeseries.h5", dir, dir);
     if (o->mat)
         printf(", %s/results.mat", dir);
+    if (!o->no_html)
+        printf(", %s/report.html", dir);
     printf("\n");
     if (isnan(h.flex_deg))
         printf("head: not simulated (mode %s: the measured upper-neck load acts on C1)\n", mode);

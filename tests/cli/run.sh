@@ -157,6 +157,7 @@ check_report "$tmp/n/report.json" 301 t1-neckload neckload.csv
 # content array by array is checked by tests/unit/test_run.c
 expect_rc 0 "$bin" run "$input" -o "$tmp/m" --mat
 grep -q "^output: .*$tmp/m/results.mat" "$tmp/out" || fail "the summary does not name results.mat"
+grep -q "^output: .*$tmp/m/report.html" "$tmp/out" || fail "the summary does not name report.html"
 [ "$(head -c 19 "$tmp/m/results.mat")" = "MATLAB 7.3 MAT-file" ] || fail "results.mat: not MAT 7.3"
 ls "$tmp/m" | grep -q '\.tmp\.' && fail "--mat left a temporary file: $(ls "$tmp/m")"
 for f in timeseries.h5 results.mat; do
