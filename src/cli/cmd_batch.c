@@ -19,7 +19,7 @@ static void help(void)
 {
     printf("usage: neckmon batch INPUT... -o DIR [-j N] [--resume] [--no-html] [--timeout S] [--mpi]\n"
            "                     [--quiet] [--mode MODE] [--model FILE] [--tables FILE] [--map FILE]\n"
-           "                     [--t-end S]\n\n"
+           "                     [--t-end S] [--solver S] [--rtol X] [--atol-scale X]\n\n"
            "Run every test of a series as `neckmon run` does, each in isolation (a forked process):\n"
            "a test that fails (a bad file, a missing channel, a solver failure, a crash) is listed\n"
            "with its error and the batch goes on. INPUT: test folders (ISO-MME), files (MAT, HDF5,\n"
@@ -36,7 +36,8 @@ static void help(void)
            "  --mpi             share the tests among MPI ranks (mpirun -np K neckmon batch --mpi ...;\n"
            "                    a build with `make MPI=1`): rank 0 hands out the tests one at a time\n"
            "  -q, --quiet       no progress; only failed tests are printed\n"
-           "  --mode, --model, --tables, --map, --t-end   as for `neckmon run`\n\n"
+           "  --mode, --model, --tables, --map, --t-end   as for `neckmon run`\n"
+           "  --solver, --rtol, --atol-scale              as for `neckmon run`\n\n"
            "Progress: a bar with counts, failures and an ETA on a terminal, else a line per test.\n"
            "exit codes: 0 every test ran, 3 some failed, 1 failure of the batch itself (data files\n"
            "not found, the summaries not written), 2 usage error\n");
@@ -50,6 +51,7 @@ static const struct {
     int has_value;
 } RUN_OPTIONS[] = {
     {"--mode", 1}, {"--model", 1}, {"--tables", 1}, {"--map", 1}, {"--t-end", 1},
+    {"--solver", 1}, {"--rtol", 1}, {"--atol-scale", 1},
 };
 
 static int run_option(const char *a)
@@ -135,7 +137,8 @@ static int parse_args(int argc, char **argv, batch_opts *o, char **run_argv, int
 
 /* ---------------------------------------------------------------- preparing */
 
-// the settings every test's hash includes: version, model, tables, mapping, mode, end time, html
+// the settings every test's hash includes: version, model, tables, mapping, mode, end time, html,
+// the integrator (-1 / 0: the defaults)
 static nm_status settings_text(const batch_opts *o, const nm_run_data *d, char *out, size_t n,
                                nm_error *err)
 {
@@ -145,8 +148,9 @@ static nm_status settings_text(const batch_opts *o, const nm_run_data *d, char *
         st = nm_batch_hash_path(o->run.map, map, err);
     if (st == NM_OK)
         snprintf(out, n, "neckmon-batch-hash-1\nversion %s\nmodel %s\ntables %s\nmap %s\n"
-                         "mode %s\nt_end %.17g\nhtml %d\n",
-                 NM_VERSION, d->model->sha256, tables, map, o->run.mode, o->run.t_end, o->html);
+                         "mode %s\nt_end %.17g\nhtml %d\nsolver %d rtol %.17g atol_scale %.17g\n",
+                 NM_VERSION, d->model->sha256, tables, map, o->run.mode, o->run.t_end, o->html,
+                 o->run.solver, o->run.rtol, o->run.atol_scale);
     return st;
 }
 

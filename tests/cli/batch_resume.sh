@@ -129,6 +129,13 @@ grep -q '^\[[0-9]*/[0-9]*\] NBDL_8g_1590: ok' "$tmp/b3.out" || fail "the changed
 "$bin" batch "$tmp/in/NBDL_8g_1587.csv" "$tmp/in/NBDL_8g_1588.csv" -o "$tmp/b" --resume --t-end 0.1 >"$tmp/b4.out" 2>&1
 grep -q '^\[.*skipped$' "$tmp/b4.out" && fail "a changed setting (--t-end) skipped tests: $(grep skipped "$tmp/b4.out")"
 grep -q '2 tests, 2 ok, 0 failed' "$tmp/b4.out" || fail "--t-end rerun: $(tail -n 3 "$tmp/b4.out")"
+# the integrator's settings are part of a test's settings too
+"$bin" batch "$tmp/in/NBDL_8g_1587.csv" -o "$tmp/b" --resume --t-end 0.1 --rtol 1e-5 >"$tmp/b5.out" 2>&1
+grep -q '^\[.*skipped$' "$tmp/b5.out" && fail "a changed setting (--rtol) skipped tests: $(grep skipped "$tmp/b5.out")"
+grep -q '1 tests, 1 ok, 0 failed' "$tmp/b5.out" || fail "--rtol rerun: $(tail -n 3 "$tmp/b5.out")"
+grep -q '"rtol":[[:space:]]*1e-05' "$tmp/b/NBDL_8g_1587/report.json" || fail "--rtol did not reach the run"
+"$bin" batch "$tmp/in/NBDL_8g_1587.csv" -o "$tmp/b" --resume --t-end 0.1 --rtol 1e-5 >"$tmp/b6.out" 2>&1
+grep -q '(1 complete from before, skipped)' "$tmp/b6.out" || fail "same --rtol did not resume: $(tail -n 2 "$tmp/b6.out")"
 
 if [ "$fails" -ne 0 ]; then
     echo "batch_resume.sh: $fails failure(s)"
