@@ -7,6 +7,7 @@
 #ifndef NECKMON_CORE_H
 #define NECKMON_CORE_H
 
+#include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
 
@@ -37,6 +38,10 @@ void nm_error_clear(nm_error *err);
 nm_status nm_error_set(nm_error *err, nm_status st, const char *file, long line,
                        const char *where, const char *fmt, ...)
     __attribute__((format(printf, 6, 7)));
+/* the same with a va_list, for the readers' own printf-style error helpers */
+nm_status nm_error_setv(nm_error *err, nm_status st, const char *file, long line,
+                        const char *where, const char *fmt, va_list ap)
+    __attribute__((format(printf, 6, 0)));
 
 /* "file:line: [where] msg" into buf; returns buf */
 const char *nm_error_format(const nm_error *err, char *buf, size_t n);

@@ -21,8 +21,8 @@ void nm_error_clear(nm_error *err)
 }
 
 // fill an error and return its status
-nm_status nm_error_set(nm_error *err, nm_status st, const char *file, long line,
-                       const char *where, const char *fmt, ...)
+nm_status nm_error_setv(nm_error *err, nm_status st, const char *file, long line,
+                        const char *where, const char *fmt, va_list ap)
 {
     if (!err)
         return st;
@@ -30,9 +30,16 @@ nm_status nm_error_set(nm_error *err, nm_status st, const char *file, long line,
     snprintf(err->file, sizeof err->file, "%s", file ? file : "");
     err->line = line;
     snprintf(err->where, sizeof err->where, "%s", where ? where : "");
+    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
+    return st;
+}
+
+nm_status nm_error_set(nm_error *err, nm_status st, const char *file, long line,
+                       const char *where, const char *fmt, ...)
+{
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
+    nm_error_setv(err, st, file, line, where, fmt, ap);
     va_end(ap);
     return st;
 }

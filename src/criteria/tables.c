@@ -4,108 +4,70 @@
  * intercepts are not positive, is refused with the JSON path of the offending item. */
 #include <cjson/cJSON.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 
+#include "core/jread.h"
 #include "neckmon/criteria.h"
 #include "neckmon/io.h"
 
-/* the parse context: the file name for errors and the JSON path being read */
-typedef struct {
-    const char *name;
-    nm_error *err;
-} tab_ctx;
-
-static nm_status bad(tab_ctx *c, const char *path, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-
-// an error at a JSON path of the table file
-static nm_status bad(tab_ctx *c, const char *path, const char *fmt, ...)
-{
-    char msg[512];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    return nm_error_set(c->err, NM_ERR_INPUT, c->name, 0, path, "%s", msg);
-}
-
-// a string member into a fixed buffer ("" if absent)
-static void copy_str(char *dst, size_t n, const cJSON *s)
-{
-    snprintf(dst, n, "%s", cJSON_IsString(s) ? s->valuestring : "");
-}
-
-// a required string member
-static nm_status get_str(tab_ctx *c, const cJSON *o, const char *key, const char *path, char *dst,
-                         size_t n)
-{
-    const cJSON *s = cJSON_GetObjectItemCaseSensitive(o, key);
-    if (!cJSON_IsString(s) || !s->valuestring[0])
-        return bad(c, path, "missing '%s' (expected a non-empty string)", key);
-    copy_str(dst, n, s);
-    return NM_OK;
-}
-
 // {"value": x | null, "verified": bool, "status": "...", "source": "..."}
-static nm_status get_sourced(tab_ctx *c, const cJSON *o, const char *key, const char *parent,
+static nm_status get_sourced(jread *c, const cJSON *o, const char *key, const char *parent,
                              nm_sourced *out)
 {
     char path[160];
     snprintf(path, sizeof path, "%s.%s", parent, key);
-    const cJSON *it = cJSON_GetObjectItemCaseSensitive(o, key);
+    const cJSON *it = jread_get(o, key);
     if (!cJSON_IsObject(it))
-        return bad(c, path, "missing (expected an object with value, verified, status and source)");
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(it, "value");
+        return jread_bad(c, path,
+                         "missing (expected an object with value, verified, status and source)");
+    const cJSON *v = jread_get(it, "value");
     if (cJSON_IsNumber(v))
         out->value = v->valuedouble;
     else if (cJSON_IsNull(v))
         out->value = NAN;
     else
-        return bad(c, path, "'value' is missing or not a number");
-    const cJSON *ver = cJSON_GetObjectItemCaseSensitive(it, "verified");
-    if (!cJSON_IsBool(ver))
-        return bad(c, path, "'verified' is missing (expected true or false)");
-    out->verified = cJSON_IsTrue(ver);
-    nm_status st = get_str(c, it, "source", path, out->source, sizeof out->source);
+        return jread_bad(c, path, "'value' is missing or not a number");
+    nm_status st = jread_bool(c, it, "verified", path, &out->verified);
     if (st == NM_OK)
-        st = get_str(c, it, "status", path, out->status, sizeof out->status);
+        st = jread_str(c, it, "source", path, out->source, sizeof out->source);
+    if (st == NM_OK)
+        st = jread_str(c, it, "status", path, out->status, sizeof out->status);
     if (st == NM_OK && out->verified && strcmp(out->status, "verified") != 0)
-        return bad(c, path, "'verified' is true but 'status' is '%s'", out->status);
+        return jread_bad(c, path, "'verified' is true but 'status' is '%s'", out->status);
     return st;
 }
 
 // refuse a non-positive intercept
-static nm_status positive(tab_ctx *c, const nm_sourced *s, const char *path)
+static nm_status positive(jread *c, const nm_sourced *s, const char *path)
 {
     if (!(s->value > 0) || !isfinite(s->value))
-        return bad(c, path, "expected a positive number");
+        return jread_bad(c, path, "expected a positive number");
     return NM_OK;
 }
 
 /* ---------------------------------------------------------------- sections */
 
-static nm_status read_dummy(tab_ctx *c, const cJSON *o, const char *path, nm_nij_dummy *d)
+static nm_status read_dummy(jread *c, const cJSON *o, const char *path, nm_nij_dummy *d)
 {
     memset(d, 0, sizeof *d);
-    nm_status st = get_str(c, o, "id", path, d->id, sizeof d->id);
+    nm_status st = jread_str(c, o, "id", path, d->id, sizeof d->id);
     if (st == NM_OK)
-        st = get_str(c, o, "code", path, d->code, sizeof d->code);
+        st = jread_str(c, o, "code", path, d->code, sizeof d->code);
     if (st == NM_OK)
-        st = get_str(c, o, "name", path, d->name, sizeof d->name);
+        st = jread_str(c, o, "name", path, d->name, sizeof d->name);
     if (st != NM_OK)
         return st;
-    copy_str(d->position, sizeof d->position, cJSON_GetObjectItemCaseSensitive(o, "position"));
-    copy_str(d->regulation, sizeof d->regulation, cJSON_GetObjectItemCaseSensitive(o, "regulation"));
-    d->code_default = cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(o, "code_default"));
-    const cJSON *al = cJSON_GetObjectItemCaseSensitive(o, "aliases"), *a;
+    jread_copy(d->position, sizeof d->position, jread_get(o, "position"));
+    jread_copy(d->regulation, sizeof d->regulation, jread_get(o, "regulation"));
+    d->code_default = cJSON_IsTrue(jread_get(o, "code_default"));
+    const cJSON *al = jread_get(o, "aliases"), *a;
     int k = 0;
     cJSON_ArrayForEach(a, al) {
         if (k < 4 && cJSON_IsString(a))
-            copy_str(d->aliases[k++], sizeof d->aliases[0], a);
+            jread_copy(d->aliases[k++], sizeof d->aliases[0], a);
     }
     struct { const char *key; nm_sourced *dst; int must_be_positive; } F[] = {
         {"tension_N", &d->tension_N, 1}, {"compression_N", &d->compression_N, 1},
@@ -125,26 +87,26 @@ static nm_status read_dummy(tab_ctx *c, const cJSON *o, const char *path, nm_nij
     if (!isfinite(d->condyle_offset_m.value) || d->condyle_offset_m.value < 0) {
         char p[160];
         snprintf(p, sizeof p, "%s.condyle_offset_m", path);
-        return bad(c, p, "expected a number >= 0 (metres)");
+        return jread_bad(c, p, "expected a number >= 0 (metres)");
     }
     return NM_OK;
 }
 
 // "nij": limit, class and the intercept sets
-static nm_status read_nij(tab_ctx *c, const cJSON *root, nm_criteria_tables *t)
+static nm_status read_nij(jread *c, const cJSON *root, nm_criteria_tables *t)
 {
-    const cJSON *nij = cJSON_GetObjectItemCaseSensitive(root, "nij");
+    const cJSON *nij = jread_get(root, "nij");
     if (!cJSON_IsObject(nij))
-        return bad(c, "nij", "missing section");
+        return jread_bad(c, "nij", "missing section");
     nm_status st = get_sourced(c, nij, "limit", "nij", &t->nij_limit);
     if (st == NM_OK)
         st = get_sourced(c, nij, "cfc", "nij", &t->nij_cfc);
     if (st != NM_OK)
         return st;
-    const cJSON *arr = cJSON_GetObjectItemCaseSensitive(nij, "dummies");
+    const cJSON *arr = jread_get(nij, "dummies");
     int n = cJSON_GetArraySize(arr);
     if (!cJSON_IsArray(arr) || n < 1)
-        return bad(c, "nij.dummies", "expected a non-empty array");
+        return jread_bad(c, "nij.dummies", "expected a non-empty array");
     t->dummies = nm_calloc((size_t)n, sizeof *t->dummies);
     if (!t->dummies)
         return nm_error_set(c->err, NM_ERR_NOMEM, c->name, 0, NULL, "out of memory");
@@ -160,22 +122,22 @@ static nm_status read_nij(tab_ctx *c, const cJSON *root, nm_criteria_tables *t)
 }
 
 // "risk_curves": the four Eppinger levels, all required
-static nm_status read_risk(tab_ctx *c, const cJSON *root, nm_criteria_tables *t)
+static nm_status read_risk(jread *c, const cJSON *root, nm_criteria_tables *t)
 {
     static const char *LEVELS[NM_RISK_NLEVELS] = {"AIS2+", "AIS3+", "AIS4+", "AIS5+"};
-    const cJSON *arr = cJSON_GetObjectItemCaseSensitive(
-        cJSON_GetObjectItemCaseSensitive(root, "risk_curves"), "curves");
+    const cJSON *arr = jread_get(
+        jread_get(root, "risk_curves"), "curves");
     for (int k = 0; k < NM_RISK_NLEVELS; k++) {
         const cJSON *it, *found = NULL;
         cJSON_ArrayForEach(it, arr) {
-            const cJSON *lv = cJSON_GetObjectItemCaseSensitive(it, "level");
+            const cJSON *lv = jread_get(it, "level");
             if (cJSON_IsString(lv) && strcmp(lv->valuestring, LEVELS[k]) == 0)
                 found = it;
         }
         char path[64];
         snprintf(path, sizeof path, "risk_curves.curves[%s]", LEVELS[k]);
         if (!found)
-            return bad(c, path, "missing the %s curve", LEVELS[k]);
+            return jread_bad(c, path, "missing the %s curve", LEVELS[k]);
         snprintf(t->risk[k].level, sizeof t->risk[k].level, "%s", LEVELS[k]);
         nm_status st = get_sourced(c, found, "a", path, &t->risk[k].a);
         if (st == NM_OK)
@@ -187,10 +149,10 @@ static nm_status read_risk(tab_ctx *c, const cJSON *root, nm_criteria_tables *t)
 }
 
 // "nkm" intercepts and "nic" class and tolerance
-static nm_status read_nkm_nic(tab_ctx *c, const cJSON *root, nm_criteria_tables *t)
+static nm_status read_nkm_nic(jread *c, const cJSON *root, nm_criteria_tables *t)
 {
-    const cJSON *nkm = cJSON_GetObjectItemCaseSensitive(root, "nkm");
-    const cJSON *nic = cJSON_GetObjectItemCaseSensitive(root, "nic");
+    const cJSON *nkm = jread_get(root, "nkm");
+    const cJSON *nic = jread_get(root, "nic");
     nm_status st = get_sourced(c, nkm, "shear_N", "nkm", &t->nkm_shear_N);
     if (st == NM_OK)
         st = positive(c, &t->nkm_shear_N, "nkm.shear_N");
@@ -214,45 +176,46 @@ static nm_status read_nkm_nic(tab_ctx *c, const cJSON *root, nm_criteria_tables 
 }
 
 // one rating scheme entry: bands and increasing upper bounds
-static nm_status read_rating(tab_ctx *c, const cJSON *o, const char *path, nm_rating_limit *r)
+static nm_status read_rating(jread *c, const cJSON *o, const char *path, nm_rating_limit *r)
 {
-    nm_status st = get_str(c, o, "scheme", path, r->scheme, sizeof r->scheme);
+    nm_status st = jread_str(c, o, "scheme", path, r->scheme, sizeof r->scheme);
     if (st == NM_OK)
-        st = get_str(c, o, "dummy", path, r->dummy_code, sizeof r->dummy_code);
+        st = jread_str(c, o, "dummy", path, r->dummy_code, sizeof r->dummy_code);
     if (st == NM_OK)
-        st = get_str(c, o, "quantity", path, r->quantity, sizeof r->quantity);
+        st = jread_str(c, o, "quantity", path, r->quantity, sizeof r->quantity);
     if (st == NM_OK)
-        st = get_str(c, o, "source", path, r->source, sizeof r->source);
+        st = jread_str(c, o, "source", path, r->source, sizeof r->source);
     if (st == NM_OK)
-        st = get_str(c, o, "status", path, r->status, sizeof r->status);
+        st = jread_str(c, o, "status", path, r->status, sizeof r->status);
     if (st != NM_OK)
         return st;
-    const cJSON *ver = cJSON_GetObjectItemCaseSensitive(o, "verified");
+    const cJSON *ver = jread_get(o, "verified");
     if (!cJSON_IsBool(ver))
-        return bad(c, path, "'verified' is missing (expected true or false)");
+        return jread_bad(c, path, "'verified' is missing (expected true or false)");
     r->verified = cJSON_IsTrue(ver);
-    const cJSON *bands = cJSON_GetObjectItemCaseSensitive(o, "bands");
-    const cJSON *ub = cJSON_GetObjectItemCaseSensitive(o, "upper_bounds");
+    const cJSON *bands = jread_get(o, "bands");
+    const cJSON *ub = jread_get(o, "upper_bounds");
     int nb = cJSON_GetArraySize(bands), nu = cJSON_GetArraySize(ub);
     if (!cJSON_IsArray(bands) || !cJSON_IsArray(ub) || nu < 1 || nb != nu + 1 ||
         nb > NM_RATING_MAXBANDS)
-        return bad(c, path, "expected 'upper_bounds' (1..4 numbers) and one more 'bands' name than bounds");
+        return jread_bad(c, path, "expected 'upper_bounds' (1..4 numbers) and one more 'bands' "
+                                  "name than bounds");
     r->n_bounds = nu;
     for (int i = 0; i < nb; i++)
-        copy_str(r->band[i], sizeof r->band[i], cJSON_GetArrayItem(bands, i));
+        jread_copy(r->band[i], sizeof r->band[i], cJSON_GetArrayItem(bands, i));
     for (int i = 0; i < nu; i++) {
         const cJSON *v = cJSON_GetArrayItem(ub, i);
         if (!cJSON_IsNumber(v) || (i > 0 && v->valuedouble < r->upper[i - 1]))
-            return bad(c, path, "'upper_bounds' must be increasing numbers");
+            return jread_bad(c, path, "'upper_bounds' must be increasing numbers");
         r->upper[i] = v->valuedouble;
     }
     return NM_OK;
 }
 
 // "ratings" (optional)
-static nm_status read_ratings(tab_ctx *c, const cJSON *root, nm_criteria_tables *t)
+static nm_status read_ratings(jread *c, const cJSON *root, nm_criteria_tables *t)
 {
-    const cJSON *arr = cJSON_GetObjectItemCaseSensitive(root, "ratings");
+    const cJSON *arr = jread_get(root, "ratings");
     int n = cJSON_GetArraySize(arr);
     if (n == 0)
         return NM_OK;
@@ -271,24 +234,24 @@ static nm_status read_ratings(tab_ctx *c, const cJSON *root, nm_criteria_tables 
 }
 
 // a 3-vector member
-static nm_status get_vec3(tab_ctx *c, const cJSON *o, const char *key, const char *path, double v[3])
+static nm_status get_vec3(jread *c, const cJSON *o, const char *key, const char *path, double v[3])
 {
-    const cJSON *a = cJSON_GetObjectItemCaseSensitive(o, key);
+    const cJSON *a = jread_get(o, key);
     if (cJSON_GetArraySize(a) != 3)
-        return bad(c, path, "missing '%s' (expected 3 numbers)", key);
+        return jread_bad(c, path, "missing '%s' (expected 3 numbers)", key);
     for (int k = 0; k < 3; k++) {
         const cJSON *x = cJSON_GetArrayItem(a, k);
         if (!cJSON_IsNumber(x))
-            return bad(c, path, "'%s' must hold numbers", key);
+            return jread_bad(c, path, "'%s' must hold numbers", key);
         v[k] = x->valuedouble;
     }
     return NM_OK;
 }
 
 // "heads": rigid-head properties for inverse dynamics
-static nm_status read_heads(tab_ctx *c, const cJSON *root, nm_criteria_tables *t)
+static nm_status read_heads(jread *c, const cJSON *root, nm_criteria_tables *t)
 {
-    const cJSON *arr = cJSON_GetObjectItemCaseSensitive(root, "heads");
+    const cJSON *arr = jread_get(root, "heads");
     int n = cJSON_GetArraySize(arr);
     if (n == 0)
         return NM_OK;
@@ -300,28 +263,28 @@ static nm_status read_heads(tab_ctx *c, const cJSON *root, nm_criteria_tables *t
         nm_head_props *h = &t->heads[i];
         char path[64];
         snprintf(path, sizeof path, "heads[%d]", i);
-        nm_status st = get_str(c, o, "id", path, h->id, sizeof h->id);
+        nm_status st = jread_str(c, o, "id", path, h->id, sizeof h->id);
         if (st == NM_OK)
-            st = get_str(c, o, "source", path, h->source, sizeof h->source);
+            st = jread_str(c, o, "source", path, h->source, sizeof h->source);
         if (st == NM_OK)
             st = get_vec3(c, o, "inertia_kg_m2", path, h->inertia_kg_m2);
         if (st == NM_OK)
             st = get_vec3(c, o, "cg_from_oc_m", path, h->cg_from_oc_m);
         if (st != NM_OK)
             return st;
-        copy_str(h->description, sizeof h->description,
-                 cJSON_GetObjectItemCaseSensitive(o, "description"));
-        const cJSON *m = cJSON_GetObjectItemCaseSensitive(o, "mass_kg");
-        const cJSON *ver = cJSON_GetObjectItemCaseSensitive(o, "verified");
+        jread_copy(h->description, sizeof h->description,
+                 jread_get(o, "description"));
+        const cJSON *m = jread_get(o, "mass_kg");
+        const cJSON *ver = jread_get(o, "verified");
         if (!cJSON_IsNumber(m) || !(m->valuedouble > 0))
-            return bad(c, path, "'mass_kg' must be a positive number");
+            return jread_bad(c, path, "'mass_kg' must be a positive number");
         if (!cJSON_IsBool(ver))
-            return bad(c, path, "'verified' is missing (expected true or false)");
+            return jread_bad(c, path, "'verified' is missing (expected true or false)");
         h->mass_kg = m->valuedouble;
         h->verified = cJSON_IsTrue(ver);
         for (int k = 0; k < 3; k++)
             if (!(h->inertia_kg_m2[k] > 0))
-                return bad(c, path, "'inertia_kg_m2' must be positive");
+                return jread_bad(c, path, "'inertia_kg_m2' must be positive");
         t->n_heads++;
     }
     return NM_OK;
@@ -334,7 +297,7 @@ nm_status nm_criteria_tables_parse(const char *json, size_t len, const char *nam
 {
     memset(tab, 0, sizeof *tab);
     snprintf(tab->path, sizeof tab->path, "%s", name ? name : "");
-    tab_ctx c = {name ? name : "criteria tables", err};
+    jread c = {name ? name : "criteria tables", err};
     cJSON *root = cJSON_ParseWithLength(json, len);
     if (!root) {
         const char *at = cJSON_GetErrorPtr();
@@ -342,8 +305,8 @@ nm_status nm_criteria_tables_parse(const char *json, size_t len, const char *nam
         return nm_error_set(err, NM_ERR_INPUT, c.name, at ? line : 0, NULL,
                             "not valid JSON (expected the criteria tables, injury/nij.json)");
     }
-    copy_str(tab->provenance, sizeof tab->provenance,
-             cJSON_GetObjectItemCaseSensitive(root, "provenance"));
+    jread_copy(tab->provenance, sizeof tab->provenance,
+             jread_get(root, "provenance"));
     nm_status st = read_nij(&c, root, tab);
     if (st == NM_OK)
         st = read_risk(&c, root, tab);

@@ -166,12 +166,11 @@ static nm_status bad(const deck *d, const char *where, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 static nm_status bad(const deck *d, const char *where, const char *fmt, ...)
 {
-    char msg[1024];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
+    nm_status st = nm_error_setv(d->err, NM_ERR_INPUT, d->file, 0, where, fmt, ap);
     va_end(ap);
-    return nm_error_set(d->err, NM_ERR_INPUT, d->file, 0, where, "%s", msg);
+    return st;
 }
 
 // what a JSON value is, for messages

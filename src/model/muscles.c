@@ -58,12 +58,11 @@ static nm_status bad(const mfile *f, const char *where, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 static nm_status bad(const mfile *f, const char *where, const char *fmt, ...)
 {
-    char msg[1024];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
+    nm_status st = nm_error_setv(f->err, NM_ERR_INPUT, f->file, 0, where, fmt, ap);
     va_end(ap);
-    return nm_error_set(f->err, NM_ERR_INPUT, f->file, 0, where, "%s", msg);
+    return st;
 }
 
 static const cJSON *get(const cJSON *o, const char *key)

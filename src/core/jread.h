@@ -1,0 +1,32 @@
+/* neckmon core, internal: reading the checked JSON data files (the criteria tables, the ligament
+ * limits). Required members are refused with an error naming the file and the JSON path. */
+#ifndef NM_CORE_JREAD_H
+#define NM_CORE_JREAD_H
+
+#include <cjson/cJSON.h>
+
+#include "neckmon/core.h"
+
+typedef struct {
+    const char *name; /* the file, for errors */
+    nm_error *err;
+} jread;
+
+/* an input error at a JSON path of the file */
+nm_status jread_bad(const jread *c, const char *path, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+/* member key of o (case-sensitive), NULL if absent */
+const cJSON *jread_get(const cJSON *o, const char *key);
+
+/* a string value into a fixed buffer, "" unless s is a string */
+void jread_copy(char *dst, size_t n, const cJSON *s);
+
+/* required members: a non-empty string, a boolean, a finite number */
+nm_status jread_str(const jread *c, const cJSON *o, const char *key, const char *path, char *dst,
+                    size_t n);
+nm_status jread_bool(const jread *c, const cJSON *o, const char *key, const char *path, int *out);
+nm_status jread_num(const jread *c, const cJSON *o, const char *key, const char *path,
+                    double *out);
+
+#endif
