@@ -13,6 +13,9 @@ int nm_cli_fail(const nm_error *err);
 int nm_cli_exit_code(nm_status st);
 /* print a usage error and return NM_EXIT_USAGE */
 int nm_cli_usage(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* an option's value as a finite number, the whole text; 0, or -1 (s may be NULL: a missing
+ * value) */
+int nm_cli_number(const char *s, double *out);
 
 /* where an installed neckmon keeps its data (neckmodel/, injury/) */
 #define NM_INSTALL_SHARE "/usr/local/share/neckmon"

@@ -4,7 +4,6 @@
  * model and tables loaded once; a test that fails is recorded with its error and the batch goes
  * on. DIR gets a run folder per test (report.json, timeseries.h5, and the stamp that lets
  * --resume skip it), summary.csv, summary.json and index.html (src/batch). */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -65,10 +64,8 @@ static int run_option(const char *a)
 // a positive number from text, or -1
 static double positive(const char *s)
 {
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    return end == s || *end || errno || !isfinite(v) || v <= 0 ? -1 : v;
+    double v;
+    return nm_cli_number(s, &v) != 0 || v <= 0 ? -1 : v;
 }
 
 // the command line into o; run options go through nm_run_parse_args; *done when --help answered

@@ -98,10 +98,7 @@ static int parse_args(int argc, char **argv, cli_opts *c, int *done)
             else
                 c->unit[k] = argv[++i];
         } else if (strcmp(a, "--ref-scale") == 0) {
-            char *end = NULL;
-            errno = 0;
-            c->ref_scale = more ? strtod(argv[++i], &end) : NAN;
-            if (!end || *end || end == argv[i] || errno || !isfinite(c->ref_scale) || c->ref_scale == 0)
+            if (nm_cli_number(more ? argv[++i] : NULL, &c->ref_scale) != 0 || c->ref_scale == 0)
                 return nm_cli_usage("rate", "--ref-scale needs a finite, non-zero factor");
         } else if (strcmp(a, "--t-start") == 0 || strcmp(a, "--t-end") == 0) {
             double *t = a[4] == 's' ? &c->rate.t_start : &c->rate.t_end;

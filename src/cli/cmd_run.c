@@ -6,7 +6,6 @@
  * --mat), DIR/report.html and DIR/report.json (each atomically, report.json last).
  * DESIGN.md "Drive modes". */
 #include <cjson/cJSON.h>
-#include <errno.h>
 #include <limits.h>
 #include <math.h>
 #include <pthread.h>
@@ -115,22 +114,15 @@ int nm_run_parse_args(int argc, char **argv, int first, int need_input, nm_run_o
             else if (strcmp(a, "--map") == 0) o->map = v;
             else o->out_dir = v;
         } else if (strcmp(a, "--t-end") == 0) {
-            char *end;
-            errno = 0;
-            double v = more ? strtod(argv[++i], &end) : NAN;
-            if (!more || end == argv[i] || *end || errno || !isfinite(v))
+            if (nm_cli_number(more ? argv[++i] : NULL, &o->t_end) != 0)
                 return nm_cli_usage("run", "--t-end needs a time in seconds");
-            o->t_end = v;
-        } else if (strcmp(a, "--rtol") == 0 || strcmp(a, "--atol-scale") == 0) {
-            char *end;
-            errno = 0;
-            double v = more ? strtod(argv[++i], &end) : NAN;
-            if (!more || end == argv[i] || *end || errno || !isfinite(v) || v <= 0 || v >= 1e3)
-                return nm_cli_usage("run", "%s needs a positive number", a);
-            if (strcmp(a, "--rtol") == 0)
-                o->rtol = v;
-            else
-                o->atol_scale = v;
+        } else if (strcmp(a, "--rtol") == 0) {
+            if (nm_cli_number(more ? argv[++i] : NULL, &o->rtol) != 0 || !(o->rtol > 0) ||
+                o->rtol >= 1)
+                return nm_cli_usage("run", "--rtol needs a number between 0 and 1");
+        } else if (strcmp(a, "--atol-scale") == 0) {
+            if (nm_cli_number(more ? argv[++i] : NULL, &o->atol_scale) != 0 || !(o->atol_scale > 0))
+                return nm_cli_usage("run", "--atol-scale needs a positive number");
         } else if (strcmp(a, "--solver") == 0) {
             if (!more || (o->solver = nm_solver_parse(argv[++i])) < 0)
                 return nm_cli_usage("run", "--solver is bdf-schur, bdf-dense-aj, bdf-dense, bdf-band or adams");

@@ -1,6 +1,9 @@
 /* neckmon: the command line. `neckmon COMMAND [options]`; see `neckmon --help`. */
+#include <errno.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli/cli.h"
@@ -57,6 +60,19 @@ int nm_cli_usage(const char *cmd, const char *fmt, ...)
     fprintf(stderr, " (see 'neckmon %s --help')\n", cmd);
     va_end(ap);
     return NM_EXIT_USAGE;
+}
+
+int nm_cli_number(const char *s, double *out)
+{
+    if (!s)
+        return -1;
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (end == s || *end || errno || !isfinite(v))
+        return -1;
+    *out = v;
+    return 0;
 }
 
 int main(int argc, char **argv)

@@ -1,5 +1,4 @@
 /* neckmon run: muscles and postures (see run_muscles.h) */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -60,11 +59,8 @@ int nm_run_muscle_option(int argc, char **argv, int *i, nm_run_opts *o, int *rc)
             o->posture = v;
         return 1;
     }
-    char *end;
-    errno = 0;
-    double x = strtod(v, &end);
-    double lo[4] = {0, -1e6, 0, 0}, hi[4] = {1, 1e6, 1e6, 1};
-    if (end == v || *end || errno || !isfinite(x) || x < lo[num] || x > hi[num]) {
+    double x = NAN, lo[4] = {0, -1e6, 0, 0}, hi[4] = {1, 1e6, 1e6, 1};
+    if (nm_cli_number(v, &x) != 0 || x < lo[num] || x > hi[num]) {
         *rc = nm_cli_usage("run", "%s needs a number%s", a,
                            num == 0 || num == 3 ? " from 0 to 1" : num == 2 ? " of ms >= 0" : " of ms");
         return 1;
