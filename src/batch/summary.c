@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "batch/batch_internal.h"
+#include "core/json.h"
 
 #define COL(key, label, kind, field, digits) \
     {key, label, kind, offsetof(nm_batch_row, field), digits, 1}
@@ -65,31 +66,15 @@ double batch_col_number(const batch_column *c, const nm_batch_row *r)
 
 /* ---------------------------------------------------------------- summary.json */
 
-static void add_num_or_null(cJSON *o, const char *key, double v)
-{
-    if (isfinite(v))
-        cJSON_AddNumberToObject(o, key, v);
-    else
-        cJSON_AddNullToObject(o, key);
-}
-
-static void add_str_or_null(cJSON *o, const char *key, const char *s)
-{
-    if (s && s[0])
-        cJSON_AddStringToObject(o, key, s);
-    else
-        cJSON_AddNullToObject(o, key);
-}
-
 static cJSON *row_json(const nm_batch_row *r)
 {
     cJSON *o = cJSON_CreateObject();
     for (int k = 0; k < NM_BATCH_NCOLUMNS; k++) {
         const batch_column *c = &NM_BATCH_COLUMNS[k];
         if (c->kind == COL_TEXT)
-            add_str_or_null(o, c->key, batch_col_text(c, r));
+            json_add_str(o, c->key, batch_col_text(c, r));
         else
-            add_num_or_null(o, c->key, batch_col_number(c, r));
+            json_add_num(o, c->key, batch_col_number(c, r));
         if (k == 1)
             cJSON_AddStringToObject(o, "status", r->ok ? "ok" : "failed");
     }
@@ -97,16 +82,16 @@ static cJSON *row_json(const nm_batch_row *r)
     for (int i = 0; i < r->n_worst; i++) {
         cJSON *l = cJSON_CreateObject();
         cJSON_AddStringToObject(l, "name", r->worst[i].name);
-        add_num_or_null(l, "peak_strain", r->worst[i].peak_strain);
-        add_num_or_null(l, "p_catastrophic", r->worst[i].p_catastrophic);
-        add_str_or_null(l, "verdict", r->worst[i].verdict);
+        json_add_num(l, "peak_strain", r->worst[i].peak_strain);
+        json_add_num(l, "p_catastrophic", r->worst[i].p_catastrophic);
+        json_add_str(l, "verdict", r->worst[i].verdict);
         cJSON_AddItemToArray(w, l);
     }
     char rel[300];
     snprintf(rel, sizeof rel, "%s/report.json", r->name);
-    add_str_or_null(o, "report", r->ok ? rel : NULL);
-    add_num_or_null(o, "runtime_s", r->runtime_s);
-    add_str_or_null(o, "error", r->ok ? NULL : r->error);
+    json_add_str(o, "report", r->ok ? rel : NULL);
+    json_add_num(o, "runtime_s", r->runtime_s);
+    json_add_str(o, "error", r->ok ? NULL : r->error);
     return o;
 }
 
@@ -133,7 +118,7 @@ static cJSON *names_json(const nm_batch_row *rows, const int *idx, int n)
 static cJSON *rho_json(double rho, int n)
 {
     cJSON *o = cJSON_CreateObject();
-    add_num_or_null(o, "rho", rho);
+    json_add_num(o, "rho", rho);
     cJSON_AddNumberToObject(o, "n", n);
     return o;
 }
@@ -166,12 +151,12 @@ static cJSON *comparison_json(const nm_batch_row *rows, const nm_batch_compariso
 static cJSON *settings_json(const nm_batch_info *info)
 {
     cJSON *s = cJSON_CreateObject();
-    add_str_or_null(s, "model", info->model_file);
-    add_str_or_null(s, "model_sha256", info->model_sha256);
-    add_str_or_null(s, "tables", info->tables_file);
-    add_str_or_null(s, "map", info->map_file);
-    add_str_or_null(s, "mode", info->mode);
-    add_num_or_null(s, "t_end_s", info->t_end_s);
+    json_add_str(s, "model", info->model_file);
+    json_add_str(s, "model_sha256", info->model_sha256);
+    json_add_str(s, "tables", info->tables_file);
+    json_add_str(s, "map", info->map_file);
+    json_add_str(s, "mode", info->mode);
+    json_add_num(s, "t_end_s", info->t_end_s);
     return s;
 }
 

@@ -9,22 +9,14 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "core/json.h"
 #include "neckmon/criteria.h"
-
-// a number, or null for NAN
-static void add_num(cJSON *o, const char *key, double v)
-{
-    if (isfinite(v))
-        cJSON_AddNumberToObject(o, key, v);
-    else
-        cJSON_AddNullToObject(o, key);
-}
 
 // a table number with its provenance
 static void add_sourced(cJSON *o, const char *key, const nm_sourced *s)
 {
     cJSON *x = cJSON_AddObjectToObject(o, key);
-    add_num(x, "value", s->value);
+    json_add_num(x, "value", s->value);
     cJSON_AddBoolToObject(x, "verified", s->verified);
     cJSON_AddStringToObject(x, "status", s->status);
     cJSON_AddStringToObject(x, "source", s->source);
@@ -56,8 +48,8 @@ static void add_modes(cJSON *o, const nm_mode_result *m, const char *const names
     cJSON *modes = cJSON_AddObjectToObject(o, "modes");
     for (int k = 0; k < 4; k++) {
         cJSON *x = cJSON_AddObjectToObject(modes, names[k]);
-        add_num(x, "max", m->modes[k].computed ? m->modes[k].value : NAN);
-        add_num(x, "time_s", m->modes[k].time_s);
+        json_add_num(x, "max", m->modes[k].computed ? m->modes[k].value : NAN);
+        json_add_num(x, "time_s", m->modes[k].time_s);
     }
 }
 
@@ -68,15 +60,15 @@ static void add_nij(cJSON *root, const nm_criteria_result *r, const nm_criteria_
     cJSON *o = cJSON_AddObjectToObject(root, "nij");
     const nm_crit_value *v = &r->nij.max;
     char buf[16];
-    add_num(o, "max", v->computed ? v->value : NAN);
+    json_add_num(o, "max", v->computed ? v->value : NAN);
     if (v->computed) {
         cJSON_AddStringToObject(o, "mode", nm_nij_mode_name((nm_nij_mode)r->nij.mode));
         cJSON_AddStringToObject(o, "mode_words", nm_nij_mode_words((nm_nij_mode)r->nij.mode));
     } else {
         cJSON_AddNullToObject(o, "mode");
     }
-    add_num(o, "time_s", v->time_s);
-    add_num(o, "limit", tab->nij_limit.value);
+    json_add_num(o, "time_s", v->time_s);
+    json_add_num(o, "limit", tab->nij_limit.value);
     cJSON_AddStringToObject(o, "status", verdict(v, tab->nij_limit.value, buf, sizeof buf));
     add_modes(o, &r->nij, N);
     cJSON_AddNumberToObject(o, "cfc", tab->nij_cfc.value);
@@ -88,11 +80,11 @@ static void add_peak(cJSON *root, const char *key, const char *unit, const nm_cr
 {
     char k[80], buf[16];
     snprintf(k, sizeof k, "%s_max_%s", key, unit);
-    add_num(root, k, v->computed ? v->value : NAN);
+    json_add_num(root, k, v->computed ? v->value : NAN);
     snprintf(k, sizeof k, "%s_time_s", key);
-    add_num(root, k, v->time_s);
+    json_add_num(root, k, v->time_s);
     snprintf(k, sizeof k, "%s_limit_%s", key, unit);
-    add_num(root, k, limit);
+    json_add_num(root, k, limit);
     snprintf(k, sizeof k, "%s_status", key);
     cJSON_AddStringToObject(root, k, verdict(v, limit, buf, sizeof buf));
 }
@@ -142,7 +134,7 @@ static void add_loads(cJSON *root, const nm_criteria_result *r)
 // a value, or null when not computed
 static void add_value(cJSON *o, const char *key, const nm_crit_value *v)
 {
-    add_num(o, key, v->computed ? v->value : NAN);
+    json_add_num(o, key, v->computed ? v->value : NAN);
 }
 
 cJSON *nm_criteria_json(const nm_criteria_result *r, const nm_criteria_tables *tab)
@@ -173,15 +165,15 @@ cJSON *nm_criteria_json(const nm_criteria_result *r, const nm_criteria_tables *t
         cJSON_AddStringToObject(nkm, "mode", nm_nkm_mode_name((nm_nkm_mode)r->nkm.mode));
     else
         cJSON_AddNullToObject(nkm, "mode");
-    add_num(nkm, "time_s", r->nkm.max.time_s);
-    add_num(nkm, "limit", tab->nkm_limit.value);
+    json_add_num(nkm, "time_s", r->nkm.max.time_s);
+    json_add_num(nkm, "limit", tab->nkm_limit.value);
     cJSON_AddStringToObject(nkm, "status", against(&r->nkm.max, tab->nkm_limit.value, buf, sizeof buf));
     add_modes(nkm, &r->nkm, K);
 
     cJSON *nic = cJSON_AddObjectToObject(root, "nic");
     add_value(nic, "max", &r->nic);
-    add_num(nic, "time_s", r->nic.time_s);
-    add_num(nic, "tolerance_m2_s2", tab->nic_tolerance_m2_s2.value);
+    json_add_num(nic, "time_s", r->nic.time_s);
+    json_add_num(nic, "tolerance_m2_s2", tab->nic_tolerance_m2_s2.value);
     cJSON *win = cJSON_AddArrayToObject(nic, "window_s");
     for (int i = 0; i < 2; i++)
         cJSON_AddItemToArray(win, isfinite(r->nic_window_s[i]) ? cJSON_CreateNumber(r->nic_window_s[i])
@@ -190,8 +182,8 @@ cJSON *nm_criteria_json(const nm_criteria_result *r, const nm_criteria_tables *t
 
     cJSON *risk = cJSON_AddObjectToObject(root, "risk");
     for (int k = 0; k < NM_RISK_NLEVELS; k++)
-        add_num(risk, RISK[k], r->risk[k]);
-    add_num(risk, "at_nij", r->nij.max.computed ? r->nij.max.value : NAN);
+        json_add_num(risk, RISK[k], r->risk[k]);
+    json_add_num(risk, "at_nij", r->nij.max.computed ? r->nij.max.value : NAN);
     if (!r->nij.max.computed)
         cJSON_AddStringToObject(risk, "status", r->nij.max.note);
 

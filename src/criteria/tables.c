@@ -9,7 +9,7 @@
 #include <string.h>
 #include <strings.h>
 
-#include "core/jread.h"
+#include "core/json.h"
 #include "neckmon/criteria.h"
 #include "neckmon/io.h"
 

@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "core/json.h"
 #include "neckmon/injury.h"
 
 #define PI 3.14159265358979323846
@@ -17,15 +18,6 @@ static const char *const LEVEL_KEYS[NM_INJ_NLEVELS] = {"physiological", "subcata
                                                        "catastrophic"};
 static const char *const ROM_KEYS[NM_ROM_N] = {"flexion", "extension", "lateral_bending",
                                                "axial_rotation"};
-
-// a number, or null for NAN
-static void add_num(cJSON *o, const char *key, double v)
-{
-    if (isfinite(v))
-        cJSON_AddNumberToObject(o, key, v);
-    else
-        cJSON_AddNullToObject(o, key);
-}
 
 static const char *form_name(nm_injury_form f)
 {
@@ -60,19 +52,19 @@ static cJSON *limit_json(const nm_injury_dist *d, const nm_injury_limit *src, do
     double s;
     cJSON_AddStringToObject(o, "quantity", d->quantity == NM_INJ_FORCE ? "force" : "strain");
     cJSON_AddStringToObject(o, "unit", unit_of(d->quantity, &s));
-    add_num(o, "threshold", s * nm_injury_dist_threshold(d));
+    json_add_num(o, "threshold", s * nm_injury_dist_threshold(d));
     if (d->form == NM_INJ_FORM_LOGNORMAL) {
-        add_num(o, "median", s * exp(d->mu_ln));
-        add_num(o, "sigma_ln", d->sigma_ln);
+        json_add_num(o, "median", s * exp(d->mu_ln));
+        json_add_num(o, "sigma_ln", d->sigma_ln);
     } else if (d->form == NM_INJ_FORM_UNIFORM) {
-        add_num(o, "lo", s * d->lo);
-        add_num(o, "hi", s * d->hi);
+        json_add_num(o, "lo", s * d->lo);
+        json_add_num(o, "hi", s * d->hi);
     } else {
-        add_num(o, "mean", s * d->mean);
-        add_num(o, "sd", s * d->sd);
+        json_add_num(o, "mean", s * d->mean);
+        json_add_num(o, "sd", s * d->sd);
     }
     if (src && src->d.quantity == NM_INJ_ELONGATION && l0 > 0)
-        add_num(o, "from_elongation_over_l0_mm", l0 * 1e3);
+        json_add_num(o, "from_elongation_over_l0_mm", l0 * 1e3);
     cJSON_AddStringToObject(o, "cite", src ? src->cite : "");
     cJSON_AddStringToObject(o, "status", src ? src->status : "");
     cJSON_AddBoolToObject(o, "verified", src && src->verified);
@@ -106,9 +98,9 @@ static cJSON *crossings_json(const nm_injury_lig_result *r)
         cJSON *x = cJSON_AddObjectToObject(o, LEVEL_KEYS[k]);
         double s = 100.0, thr = k == 0 ? r->limit.e_phys : nm_injury_dist_threshold(d[k]);
         const char *unit = k == 0 ? "%" : unit_of(d[k]->quantity, &s);
-        add_num(x, "threshold", s * thr);
+        json_add_num(x, "threshold", s * thr);
         cJSON_AddStringToObject(x, "unit", unit);
-        add_num(x, "time_s", r->t_cross[k]);
+        json_add_num(x, "time_s", r->t_cross[k]);
         if (isfinite(r->t_cross[k]))
             cJSON_AddStringToObject(x, "from", r->t_cross_root[k] ? "root" : "samples");
         else
@@ -125,19 +117,19 @@ static cJSON *ligament_json(const nm_ligament *l, const nm_injury_lig_result *r)
     cJSON_AddStringToObject(o, "type", nm_ligament_type_name(l->type));
     cJSON_AddStringToObject(o, "level", l->level);
     cJSON_AddStringToObject(o, "side", side);
-    add_num(o, "peak_strain", r->peak_strain);
-    add_num(o, "peak_strain_pct", 100.0 * r->peak_strain);
-    add_num(o, "time_s", r->time_s);
-    add_num(o, "strain_rate_per_s", r->strain_rate_per_s);
-    add_num(o, "strain_rate_max_per_s", r->strain_rate_max_per_s);
-    add_num(o, "peak_force_N", r->peak_force_N);
-    add_num(o, "peak_force_time_s", r->force_time_s);
-    add_num(o, "p_subcatastrophic", r->p_sub);
-    add_num(o, "p_catastrophic", r->p_cat);
+    json_add_num(o, "peak_strain", r->peak_strain);
+    json_add_num(o, "peak_strain_pct", 100.0 * r->peak_strain);
+    json_add_num(o, "time_s", r->time_s);
+    json_add_num(o, "strain_rate_per_s", r->strain_rate_per_s);
+    json_add_num(o, "strain_rate_max_per_s", r->strain_rate_max_per_s);
+    json_add_num(o, "peak_force_N", r->peak_force_N);
+    json_add_num(o, "peak_force_time_s", r->force_time_s);
+    json_add_num(o, "p_subcatastrophic", r->p_sub);
+    json_add_num(o, "p_catastrophic", r->p_cat);
     cJSON_AddStringToObject(o, "verdict", nm_injury_verdict_name(r->verdict));
     limit_source(&r->limit, src, sizeof src);
     cJSON_AddStringToObject(o, "limit_source", src);
-    add_num(o, "physiological_strain_pct", 100.0 * r->limit.e_phys);
+    json_add_num(o, "physiological_strain_pct", 100.0 * r->limit.e_phys);
     cJSON *lim = cJSON_AddObjectToObject(o, "limits");
     cJSON_AddItemToObject(lim, "subcatastrophic", limit_json(&r->limit.sub, r->limit.sub_src, l->l0));
     cJSON_AddItemToObject(lim, "catastrophic", limit_json(&r->limit.cat, r->limit.cat_src, l->l0));
@@ -160,9 +152,9 @@ cJSON *nm_injury_ligaments_json(const nm_model *m, const nm_injury_result *r)
 static cJSON *load_json(double peak, double t, double p, const nm_injury_limit *l)
 {
     cJSON *o = cJSON_CreateObject();
-    add_num(o, "peak_N", peak);
-    add_num(o, "time_s", t);
-    add_num(o, "p_injury", p);
+    json_add_num(o, "peak_N", peak);
+    json_add_num(o, "time_s", t);
+    json_add_num(o, "p_injury", p);
     cJSON_AddItemToObject(o, "limit", limit_json(&l->d, l, 0));
     return o;
 }
@@ -172,10 +164,10 @@ static cJSON *rotation_json(const nm_injury_joint_result *r, const nm_injury_joi
     cJSON *o = cJSON_CreateObject();
     for (int a = 0; a < NM_ROM_N; a++) {
         cJSON *x = cJSON_AddObjectToObject(o, ROM_KEYS[a]);
-        add_num(x, "peak_deg", r->peak_rot[a] * 180.0 / PI);
-        add_num(x, "time_s", r->t_rot_s[a]);
-        add_num(x, "physiological_deg", r->rot_phys[a] * 180.0 / PI);
-        add_num(x, "injury_deg", r->rot_injury[a] * 180.0 / PI);
+        json_add_num(x, "peak_deg", r->peak_rot[a] * 180.0 / PI);
+        json_add_num(x, "time_s", r->t_rot_s[a]);
+        json_add_num(x, "physiological_deg", r->rot_phys[a] * 180.0 / PI);
+        json_add_num(x, "injury_deg", r->rot_injury[a] * 180.0 / PI);
         if (isnan(r->rot_phys[a]))
             cJSON_AddNullToObject(x, "beyond_physiological");
         else
@@ -207,8 +199,8 @@ static cJSON *joint_json(const nm_joint *jt, const nm_injury_joint_result *r,
     cJSON *mo = cJSON_AddObjectToObject(o, "moment");
     for (int a = 0; a < 3; a++) {
         cJSON *x = cJSON_AddObjectToObject(mo, AXES[a]);
-        add_num(x, "peak_abs_Nm", r->peak_moment_Nm[a]);
-        add_num(x, "time_s", r->t_moment_s[a]);
+        json_add_num(x, "peak_abs_Nm", r->peak_moment_Nm[a]);
+        json_add_num(x, "time_s", r->t_moment_s[a]);
     }
     cJSON_AddItemToObject(mo, "limit", limit_json(&jl->moment.d, &jl->moment, 0));
     cJSON_AddItemToObject(o, "rotation", rotation_json(r, jl));
@@ -247,9 +239,9 @@ static void add_group(cJSON *o, const nm_model *m, const nm_injury_group *g)
     cJSON_AddNumberToObject(o, "n", g->n);
     cJSON_AddStringToObject(o, "worst_verdict", nm_injury_verdict_name(g->worst));
     add_lig(o, "worst_ligament", m, g->worst_lig);
-    add_num(o, "p_subcatastrophic_max", g->p_sub_max);
+    json_add_num(o, "p_subcatastrophic_max", g->p_sub_max);
     add_lig(o, "p_subcatastrophic_ligament", m, g->p_sub_lig);
-    add_num(o, "p_catastrophic_max", g->p_cat_max);
+    json_add_num(o, "p_catastrophic_max", g->p_cat_max);
     add_lig(o, "p_catastrophic_ligament", m, g->p_cat_lig);
     add_counts(o, g->n_at);
     cJSON_AddNumberToObject(o, "n_no_published_limit", g->n_no_limit);
@@ -269,7 +261,7 @@ cJSON *nm_injury_neck_json(const nm_model *m, const nm_injury_result *r)
     const nm_injury_group *g = &r->neck;
     cJSON *me = cJSON_AddObjectToObject(o, "measure");
     cJSON_AddStringToObject(me, "name", "p_catastrophic_max");
-    add_num(me, "value", g->p_cat_max);
+    json_add_num(me, "value", g->p_cat_max);
     add_lig(me, "ligament", m, g->p_cat_lig);
     cJSON_AddNumberToObject(me, "n_past_subcatastrophic", r->n_past_sub);
     cJSON_AddStringToObject(me, "definition",

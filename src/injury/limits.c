@@ -12,7 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "core/jread.h"
+#include "core/json.h"
 #include "neckmon/injury.h"
 
 #define LIMITS_SCHEMA "neckmon-ligament-limits/1"

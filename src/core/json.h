@@ -1,7 +1,8 @@
-/* neckmon core, internal: reading the checked JSON data files (the criteria tables, the ligament
- * limits). Required members are refused with an error naming the file and the JSON path. */
-#ifndef NM_CORE_JREAD_H
-#define NM_CORE_JREAD_H
+/* neckmon core, internal: cJSON helpers. Reading the checked JSON data files (the criteria
+ * tables, the ligament limits): required members are refused with an error naming the file and
+ * the JSON path. Writing the reports: numbers that may be unknown. */
+#ifndef NM_CORE_JSON_H
+#define NM_CORE_JSON_H
 
 #include <cjson/cJSON.h>
 
@@ -28,5 +29,10 @@ nm_status jread_str(const jread *c, const cJSON *o, const char *key, const char 
 nm_status jread_bool(const jread *c, const cJSON *o, const char *key, const char *path, int *out);
 nm_status jread_num(const jread *c, const cJSON *o, const char *key, const char *path,
                     double *out);
+
+/* key: v, or null when v is NAN or infinite (unknown, not computed) */
+void json_add_num(cJSON *o, const char *key, double v);
+/* key: s, or null when s is NULL or empty */
+void json_add_str(cJSON *o, const char *key, const char *s);
 
 #endif

@@ -1,5 +1,5 @@
-/* reading the checked JSON data files (jread.h) */
-#include "core/jread.h"
+/* cJSON helpers (json.h) */
+#include "core/json.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -51,4 +51,20 @@ nm_status jread_num(const jread *c, const cJSON *o, const char *key, const char 
         return jread_bad(c, path, "'%s' is missing or not a number", key);
     *out = v->valuedouble;
     return NM_OK;
+}
+
+void json_add_num(cJSON *o, const char *key, double v)
+{
+    if (isfinite(v))
+        cJSON_AddNumberToObject(o, key, v);
+    else
+        cJSON_AddNullToObject(o, key);
+}
+
+void json_add_str(cJSON *o, const char *key, const char *s)
+{
+    if (s && s[0])
+        cJSON_AddStringToObject(o, key, s);
+    else
+        cJSON_AddNullToObject(o, key);
 }
