@@ -37,8 +37,6 @@ struct nm_sim {
     double *root_level, *root_time; /* n_roots; root_time[n_watch + i] is ligament i's rupture */
     unsigned char *root_done;
     double *root_strain;    /* nlig: a root evaluation's strains, each ligament's once */
-    unsigned *root_gen;     /* nlig: the evaluation root_strain[i] belongs to */
-    unsigned root_call;
     long root_returns;
     nm_sim_stats before; /* the counters of integrations before a restart (CVodeReInit zeroes them) */
     int nfree, free_body[NM_NBODY], slot[NM_NBODY]; /* slot: state offset of a free body, -1 if prescribed */
@@ -151,7 +149,6 @@ void nm_sim_free(nm_sim *s)
     solver_free(s);
     free(s->root_lig);
     free(s->root_strain);
-    free(s->root_gen);
     if (s->sun)
         SUNContext_Free(&s->sun);
     nm_dyn_free(&s->dyn);
@@ -458,18 +455,13 @@ nm_status nm_sim_watch_strains(nm_sim *s, size_t n, const int *lig, const double
     ints = (ints + sizeof(double) - 1) / sizeof(double) * sizeof(double);
     char *mem = nm_calloc(1, ints + dbl + nr + 1);
     double *rs = nm_calloc((size_t)nl + 1, sizeof *rs);
-    unsigned *rg = nm_calloc((size_t)nl + 1, sizeof *rg);
-    if (!mem || !rs || !rg) {
+    if (!mem || !rs) {
         free(mem);
         free(rs);
-        free(rg);
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
     }
     free(s->root_strain);
-    free(s->root_gen);
     s->root_strain = rs;
-    s->root_gen = rg;
-    s->root_call = 0;
     free(s->root_lig);
     s->root_lig = (int *)mem;
     s->root_dir = s->root_lig + nr;
@@ -526,28 +518,22 @@ static int roots(sunrealtype t, N_Vector y, sunrealtype *g, void *user)
         quat_to_mat(qn, R[b]);
         memcpy(r[b], rb, sizeof r[b]);
     }
-    if (++s->root_call == 0) { // the counter wrapped: no strain is this evaluation's
-        memset(s->root_gen, 0, (size_t)s->m->nlig * sizeof *s->root_gen);
-        s->root_call = 1;
+    for (int i = 0; i < s->m->nlig; i++) { // every ligament is watched, at e_fail at least
+        if (!s->dyn.lig_active[i])
+            continue;
+        const nm_ligament *l = &s->m->lig[i];
+        double xa[3], xb[3], d[3];
+        m3_mul_v(R[l->body_a], l->pa, xa);
+        v3_add(xa, r[l->body_a], xa);
+        m3_mul_v(R[l->body_b], l->pb, xb);
+        v3_add(xb, r[l->body_b], xb);
+        v3_sub(xb, xa, d);
+        s->root_strain[i] = (v3_norm(d) - l->l0) / l->l0;
     }
     for (int w = 0; w < s->n_roots; w++) {
         int i = s->root_lig[w];
-        if (s->root_done[w] || !s->dyn.lig_active[i]) {
-            g[w] = 1.0;
-            continue;
-        }
-        if (s->root_gen[i] != s->root_call) { // the strain of ligament i, once per evaluation
-            const nm_ligament *l = &s->m->lig[i];
-            double xa[3], xb[3], d[3];
-            m3_mul_v(R[l->body_a], l->pa, xa);
-            v3_add(xa, r[l->body_a], xa);
-            m3_mul_v(R[l->body_b], l->pb, xb);
-            v3_add(xb, r[l->body_b], xb);
-            v3_sub(xb, xa, d);
-            s->root_strain[i] = (v3_norm(d) - l->l0) / l->l0;
-            s->root_gen[i] = s->root_call;
-        }
-        g[w] = s->root_strain[i] - s->root_level[w];
+        g[w] = s->root_done[w] || !s->dyn.lig_active[i] ? 1.0
+                                                         : s->root_strain[i] - s->root_level[w];
     }
     return 0;
 }
