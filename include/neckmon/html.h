@@ -57,5 +57,8 @@ nm_status nm_html_write(const nm_html_sources *src, const char *path, nm_error *
 
 /* s onto fp with & < > " escaped, for HTML text and attribute values (s may be NULL) */
 void nm_html_escape(FILE *fp, const char *s);
+/* the entity that stands for c in HTML text and attribute values ("&amp;" for '&' ...), NULL
+ * when c stands for itself */
+const char *nm_html_entity(char c);
 
 #endif

@@ -18,16 +18,25 @@ const char *const html_verdicts[HTML_N_VERDICTS] = {"intact", "beyond physiologi
 
 /* ================================================================ text */
 
+const char *nm_html_entity(char c)
+{
+    switch (c) {
+    case '&': return "&amp;";
+    case '<': return "&lt;";
+    case '>': return "&gt;";
+    case '"': return "&quot;";
+    default: return NULL;
+    }
+}
+
 void nm_html_escape(FILE *fp, const char *s)
 {
     for (; s && *s; s++) {
-        switch (*s) {
-        case '&': fputs("&amp;", fp); break;
-        case '<': fputs("&lt;", fp); break;
-        case '>': fputs("&gt;", fp); break;
-        case '"': fputs("&quot;", fp); break;
-        default: fputc(*s, fp);
-        }
+        const char *e = nm_html_entity(*s);
+        if (e)
+            fputs(e, fp);
+        else
+            fputc(*s, fp);
     }
 }
 

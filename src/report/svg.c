@@ -3,6 +3,8 @@
  * coordinates are most of the page, and snprintf's "%.1f" was most of its cost). */
 #include "report/svg.h"
 
+#include "neckmon/html.h"
+
 #include <assert.h>
 #include <math.h>
 #include <stdarg.h>
@@ -77,17 +79,12 @@ void svg_putc(svg_buf *b, char c)
 void svg_escape(svg_buf *b, const char *s)
 {
     while (s && *s) {
-        size_t n = strcspn(s, "&<>\"");
+        size_t n = strcspn(s, "&<>\""); // the characters nm_html_entity replaces
         put_n(b, s, n);
         s += n;
-        switch (*s) {
-        case '&': svg_put(b, "&amp;"); break;
-        case '<': svg_put(b, "&lt;"); break;
-        case '>': svg_put(b, "&gt;"); break;
-        case '"': svg_put(b, "&quot;"); break;
-        default: return;
-        }
-        s++;
+        if (!*s)
+            return;
+        svg_put(b, nm_html_entity(*s++));
     }
 }
 
