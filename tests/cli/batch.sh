@@ -4,34 +4,8 @@
 # run folders for inputs that share a name; @list files, folders, patterns; --no-html; a test
 # past --timeout and a test that crashes (a signal) fail alone; the usage errors.
 # Run by `make test` with NM_BIN set to the built binary.
-set -u
-
-here=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$here" || exit 1
-case "${NM_BIN:-build/neckmon}" in
-    /*) bin=${NM_BIN:-build/neckmon} ;;
-    *) bin="$here/${NM_BIN:-build/neckmon}" ;;
-esac
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/nm_batch.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-fails=0
+. "$(dirname "$0")/lib/common.sh" || exit 1
 ulimit -c 0 2>/dev/null
-
-fail() {
-    echo "FAIL: $*"
-    fails=$((fails + 1))
-}
-
-# a command's exit code: expect_rc RC CMD...
-expect_rc() {
-    want=$1
-    shift
-    "$@" >"$tmp/out" 2>"$tmp/err"
-    got=$?
-    [ "$got" -eq "$want" ] || fail "'$*' exited $got, expected $want: $(head -c 300 "$tmp/err")"
-}
-
-have_python() { command -v python3 >/dev/null 2>&1; }
 
 # ---------------------------------------------------------------- the broken inputs
 
@@ -189,8 +163,4 @@ expect_rc 2 "$bin" batch dummy_inputs/csv/NBDL_8g_1587.csv -o "$tmp/u" --mpi   #
 grep -q 'make MPI=1' "$tmp/err" || fail "--mpi without MPI: $(cat "$tmp/err")"
 [ -e "$tmp/u" ] && fail "a usage error created the output folder"
 
-if [ "$fails" -ne 0 ]; then
-    echo "batch.sh: $fails failure(s)"
-    exit 1
-fi
-echo "batch.sh: all checks passed"
+finish

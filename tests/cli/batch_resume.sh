@@ -4,26 +4,11 @@
 # under its final name is ever truncated (a watcher parses every JSON file and checks every HDF5
 # file's length against its superblock while the batch runs and after the kill); a changed input
 # or a changed setting runs its tests again. Run by `make test` with NM_BIN set.
-set -u
-
-here=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$here" || exit 1
-case "${NM_BIN:-build/neckmon}" in
-    /*) bin=${NM_BIN:-build/neckmon} ;;
-    *) bin="$here/${NM_BIN:-build/neckmon}" ;;
-esac
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/nm_resume.XXXXXX") || exit 1
+. "$(dirname "$0")/lib/common.sh" || exit 1
 watcher=""
-cleanup() {
+cleanup() { # lib/common.sh's, and the torn-file watcher stopped
     [ -n "$watcher" ] && kill "$watcher" 2>/dev/null
     rm -rf "$tmp"
-}
-trap cleanup EXIT INT TERM
-fails=0
-
-fail() {
-    echo "FAIL: $*"
-    fails=$((fails + 1))
 }
 
 mkdir -p "$tmp/in"
@@ -37,7 +22,7 @@ n_tests=$(ls "$tmp/in" | wc -l)
 # ---------------------------------------------------------------- a watcher for torn files
 
 # every file under its final name must be whole: JSON that parses, HDF5 as long as its superblock says
-if command -v python3 >/dev/null 2>&1; then
+if have_python; then
     python3 - "$tmp/b" "$tmp/stop" >"$tmp/watch.log" 2>&1 <<'EOF' &
 import json, os, struct, sys, time
 root, stop = sys.argv[1], sys.argv[2]
@@ -108,7 +93,7 @@ if [ -n "$watcher" ]; then
 fi
 
 # the same files, and the same content but for the wall times
-if command -v python3 >/dev/null 2>&1; then
+if have_python; then
     python3 tests/cli/batch_same.py "$tmp/a" "$tmp/b" || fail "the resumed outputs differ from the uninterrupted ones"
 else
     (cd "$tmp/a" && find . -type f | sort) >"$tmp/a.files"
@@ -137,9 +122,5 @@ grep -q '"rtol":[[:space:]]*1e-05' "$tmp/b/NBDL_8g_1587/report.json" || fail "--
 "$bin" batch "$tmp/in/NBDL_8g_1587.csv" -o "$tmp/b" --resume --t-end 0.1 --rtol 1e-5 >"$tmp/b6.out" 2>&1
 grep -q '(1 complete from before, skipped)' "$tmp/b6.out" || fail "same --rtol did not resume: $(tail -n 2 "$tmp/b6.out")"
 
-if [ "$fails" -ne 0 ]; then
-    echo "batch_resume.sh: $fails failure(s)"
-    exit 1
-fi
 cat "$tmp/watch.log" 2>/dev/null | sed "s/^/watcher: /"
-echo "batch_resume.sh: all checks passed"
+finish

@@ -1,14 +1,11 @@
 #!/bin/sh
 # neckmon channels / convert on real files: output, JSON, exit codes, error messages
-set -u
-bin=${NM_BIN:-build/neckmon}
-fail() { echo "FAIL: $*"; exit 1; }
-tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+. "$(dirname "$0")/lib/common.sh" || exit 1
 
-out=$("$bin" channels dummy_inputs/isomme_sample/Channel/test.001) || fail "sample exit $?"
-echo "$out" | grep -q '24NECKUP00P2MOZP' || fail "no code in: $out"
-echo "$out" | grep -q '2.1718 (0.1417)' || fail "max/time not shown: $out"
-echo "$out" | grep -q 'dummy: P2' || fail "dummy not detected"
+expect_rc 0 "$bin" channels dummy_inputs/isomme_sample/Channel/test.001
+grep -q '24NECKUP00P2MOZP' "$tmp/out" || fail "no code in: $(cat "$tmp/out")"
+grep -q '2.1718 (0.1417)' "$tmp/out" || fail "max/time not shown: $(cat "$tmp/out")"
+grep -q 'dummy: P2' "$tmp/out" || fail "dummy not detected"
 
 "$bin" channels dummy_inputs/csv/NBDL_12g_1607.csv --json > "$tmp/c.json" || fail "json exit"
 grep -q '"role":	"head.ry"' "$tmp/c.json" || fail "role head.ry missing in JSON"
@@ -17,14 +14,14 @@ grep -q '"rate_Hz":	2000' "$tmp/c.json" || fail "rate 2000 Hz missing in JSON"
 "$bin" --version | grep -q '^neckmon [0-9]' || fail "--version"
 "$bin" channels --help | grep -q 'usage: neckmon channels' || fail "--help"
 
-"$bin" channels >/dev/null 2>&1; [ $? -eq 2 ] || fail "missing INPUT should exit 2"
-"$bin" channels --bogus x >/dev/null 2>&1; [ $? -eq 2 ] || fail "bad option should exit 2"
-"$bin" nosuchcommand >/dev/null 2>&1; [ $? -eq 2 ] || fail "unknown command should exit 2"
+expect_rc 2 "$bin" channels                 # no INPUT
+expect_rc 2 "$bin" channels --bogus x       # a bad option
+expect_rc 2 "$bin" nosuchcommand
 
 printf 'time_ms,t1.ax [g]\n0,1\n0.5,zz\n' > "$tmp/bad.csv"
-msg=$("$bin" channels "$tmp/bad.csv" 2>&1); rc=$?
-[ $rc -eq 3 ] || fail "bad input should exit 3, got $rc"
-echo "$msg" | grep -q "bad.csv:3: " || fail "error does not name file and line: $msg"
+expect_rc 3 "$bin" channels "$tmp/bad.csv"
+cat "$tmp/out" "$tmp/err" | grep -q "bad.csv:3: " ||
+    fail "error does not name file and line: $(cat "$tmp/out" "$tmp/err")"
 
 # convert to every format and back: same minimum and maximum
 for ext in csv h5 mat; do
@@ -38,4 +35,4 @@ for ext in h5 mat iso; do
     cmp -s "$tmp/line.csv" "$tmp/line.$ext" || fail "$ext differs: $(cat "$tmp/line.$ext")"
 done
 ls "$tmp"/*.tmp.* >/dev/null 2>&1 && fail "temporary files left behind"
-exit 0
+finish

@@ -1,27 +1,12 @@
 #!/bin/sh
 # CLI tests of `neckmon criteria`: real files in, numbers and messages out.
-# Run by `make test` with NM_BIN set to the built binary; exits nonzero on the first failure.
+# Run by `make test` with NM_BIN set to the built binary; exits nonzero when a check fails.
 #
 # Inputs: dummy_inputs/ (the NBDL volunteer tests in every format) and tables built here from
 # ../shared/reference/data/generated/ (the Nij hand-check and the NIC half-sine).
-set -u
-
-here=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$here" || exit 1
-case "${NM_BIN:-build/neckmon}" in
-    /*) bin=${NM_BIN:-build/neckmon} ;;
-    *) bin="$here/${NM_BIN:-build/neckmon}" ;;
-esac
+. "$(dirname "$0")/lib/common.sh" || exit 1
 shared=${NM_SHARED:-../shared}
 gen="$shared/reference/data/generated"
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/nm_criteria.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-fails=0
-
-fail() {
-    echo "FAIL: $*"
-    fails=$((fails + 1))
-}
 
 # flatten cJSON's pretty print to path=value lines (nij.modes.NTF.max=0.25)
 flat() {
@@ -51,15 +36,6 @@ get() {
 # numbers: near A B TOL
 near() {
     awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(a != "" && d <= t) }'
-}
-
-# a command's exit code: expect_rc RC CMD...
-expect_rc() {
-    want=$1
-    shift
-    "$@" >"$tmp/out" 2>"$tmp/err"
-    got=$?
-    [ "$got" -eq "$want" ] || fail "'$*' exited $got, expected $want: $(head -c 300 "$tmp/err")"
 }
 
 # ---------------------------------------------------------------- the Nij hand-check vector
@@ -179,8 +155,4 @@ expect_rc 2 "$bin" criteria "$tmp/hand.csv" --tables "$tmp/none.json"
 printf '{"nij": {}}\n' >"$tmp/broken.json"
 expect_rc 3 "$bin" criteria "$tmp/hand.csv" --tables "$tmp/broken.json"
 
-if [ "$fails" -ne 0 ]; then
-    echo "criteria.sh: $fails failure(s)"
-    exit 1
-fi
-echo "criteria.sh: all checks passed"
+finish

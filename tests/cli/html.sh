@@ -6,23 +6,8 @@
 # Also: the page is self-contained and under 1 MB, --no-html writes none, and
 # examples/read_results.py compiles (and runs, where h5py and matplotlib are installed).
 # Run by `make test` with NM_BIN set. Without chromium this FAILS, saying so: CI installs it.
-set -u
-
-here=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$here" || exit 1
-case "${NM_BIN:-build/neckmon}" in
-    /*) bin=${NM_BIN:-build/neckmon} ;;
-    *) bin="$here/${NM_BIN:-build/neckmon}" ;;
-esac
+. "$(dirname "$0")/lib/common.sh" || exit 1
 input=dummy_inputs/csv/NBDL_12g_1607.csv
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/nm_html.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-fails=0
-
-fail() {
-    echo "FAIL: $*"
-    fails=$((fails + 1))
-}
 
 # headless Chromium with a throw-away profile of its own (chrome NAME ARGS...); 60 s at most
 chrome() {
@@ -32,18 +17,16 @@ chrome() {
         --disable-dev-shm-usage --user-data-dir="$tmp/profile-$profile" "$@"
 }
 
-if ! command -v chromium >/dev/null 2>&1; then
-    echo "FAIL: chromium is not installed: the browser test of report.html needs Debian's" \
-         "chromium package (apt-get install chromium; make deps and .ci/run install it)"
-    exit 1
-fi
-command -v python3 >/dev/null 2>&1 || { echo "FAIL: python3 is needed for tools/png_check.py"; exit 1; }
+command -v chromium >/dev/null 2>&1 ||
+    fatal "chromium is not installed: the browser test of report.html needs Debian's" \
+          "chromium package (apt-get install chromium; make deps and .ci/run install it)"
+have_python || fatal "python3 is needed for tools/png_check.py"
 
 # ---------------------------------------------------------------- the page
 
 "$bin" run "$input" -o "$tmp/r" --quiet >"$tmp/out" 2>&1 || fail "neckmon run failed: $(head -c 300 "$tmp/out")"
 page="$tmp/r/report.html"
-[ -s "$page" ] || { echo "FAIL: no report.html"; exit 1; }
+[ -s "$page" ] || fatal "no report.html"
 size=$(wc -c <"$page")
 [ "$size" -lt 1000000 ] || fail "report.html is $size bytes, expected under 1 MB"
 grep -Eiq '(src|href)="?(https?:)?//' "$page" && fail "report.html refers to the network: $(grep -Eio '(src|href)="?(https?:)?//[^" ]*' "$page" | head -3)"
@@ -105,8 +88,4 @@ else
     echo "html.sh: h5py or matplotlib absent: examples/read_results.py checked for syntax only"
 fi
 
-if [ "$fails" -ne 0 ]; then
-    echo "html.sh: $fails failure(s)"
-    exit 1
-fi
-echo "html.sh: all checks passed"
+finish

@@ -3,43 +3,15 @@
 # muscles passive, active (the seed 003 scheme) and by a schedule file; report.json's muscles
 # section; the posture HF and every posture side by side; the usage errors. Run by `make test`
 # with NM_BIN set to the built binary.
-set -u
-
-here=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$here" || exit 1
-case "${NM_BIN:-build/neckmon}" in
-    /*) bin=${NM_BIN:-build/neckmon} ;;
-    *) bin="$here/${NM_BIN:-build/neckmon}" ;;
-esac
+. "$(dirname "$0")/lib/common.sh" || exit 1
 input=dummy_inputs/csv/NBDL_8g_1587.csv
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/nm_muscles.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-fails=0
-
-fail() {
-    echo "FAIL: $*"
-    fails=$((fails + 1))
-}
-
-expect_rc() {
-    want=$1
-    shift
-    "$@" >"$tmp/out" 2>"$tmp/err"
-    got=$?
-    [ "$got" -eq "$want" ] || fail "'$*' exited $got, expected $want: $(head -c 300 "$tmp/err")"
-}
-
-# the peak head flexion of a report
-flexion() {
-    python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['head']['peak_flexion_deg'])" "$1"
-}
 
 for m in passive active; do
     expect_rc 0 "$bin" run "$input" -o "$tmp/$m" --muscles "$m" --quiet --no-html
 done
 printf 'time_ms,flexor,extensor\n0,0,0\n60,0,0\n70,1,0.7\n170,1,0.7\n180,0,0\n' >"$tmp/s.csv"
 expect_rc 0 "$bin" run "$input" -o "$tmp/file" --muscles "$tmp/s.csv" --quiet --no-html
-if command -v python3 >/dev/null 2>&1; then
+if have_python; then
     python3 - "$tmp" <<'EOF' || fail "report checks failed"
 import json, sys
 d = sys.argv[1]
@@ -78,4 +50,4 @@ expect_rc 2 "$bin" run "$input" -o "$tmp/x" --muscle-level 1.5
 printf 'time_ms,flexor\n0,2\n' >"$tmp/bad.csv"
 expect_rc 3 "$bin" run "$input" -o "$tmp/x" --muscles "$tmp/bad.csv"
 grep -q "bad.csv:2" "$tmp/err" || fail "bad schedule: $(cat "$tmp/err")"
-[ "$fails" -eq 0 ]
+finish

@@ -5,34 +5,17 @@
 # Inputs: the NBDL volunteer test 1607 in dummy_inputs/ (CSV and ISO-MME) and the NBDL 12 g head
 # pitch corridor table of ../shared/reference/validation/nbdl_frontal (time_ms, mean,
 # mean_minus_1sd, mean_plus_1sd in deg, no units in its header; +pitch = flexion there).
-set -u
-
-here=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$here" || exit 1
-case "${NM_BIN:-build/neckmon}" in
-    /*) bin=${NM_BIN:-build/neckmon} ;;
-    *) bin="$here/${NM_BIN:-build/neckmon}" ;;
-esac
+. "$(dirname "$0")/lib/common.sh" || exit 1
 shared=${NM_SHARED:-../shared}
 nbdl="$shared/reference/validation/nbdl_frontal/NBDL_12g_frontal_Head_YrotDisp_pointwise_mean_sd.csv"
 csv=dummy_inputs/csv/NBDL_12g_1607.csv
 mme=dummy_inputs/isomme/NBDL_12g_1607
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/nm_rate.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-fails=0
-
-fail() {
-    echo "FAIL: $*"
-    fails=$((fails + 1))
-}
 
 # rate RC ARGS...: run `neckmon rate ARGS` into $tmp/out and $tmp/err, check its exit code
 rate() {
     want=$1
     shift
-    "$bin" rate "$@" >"$tmp/out" 2>"$tmp/err"
-    got=$?
-    [ "$got" -eq "$want" ] || fail "'rate $*' exited $got, expected $want: $(head -c 300 "$tmp/err")"
+    expect_rc "$want" "$bin" rate "$@"
 }
 
 # the first value of "KEY": in the JSON on $tmp/out (cJSON prints one key a line)
@@ -125,8 +108,4 @@ rate 0 --help
 grep -q '^usage: neckmon rate TEST REF' "$tmp/out" || fail "--help prints the usage"
 "$bin" --help | grep -q '^  rate ' || fail "neckmon --help lists rate"
 
-if [ "$fails" -ne 0 ]; then
-    echo "rate.sh: $fails failure(s)"
-    exit 1
-fi
-echo "rate.sh: all checks passed"
+finish

@@ -5,26 +5,14 @@
 # (recomputed here from the limits file and the deck's l0); each verdict follows from the peak
 # and the thresholds; the neck measure is the largest P(catastrophic); --rupture progressive
 # leaves failed ligaments carrying nothing. Run by `make test` with NM_BIN set.
-set -u
+. "$(dirname "$0")/lib/common.sh" || exit 1
 
-here=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$here" || exit 1
-case "${NM_BIN:-build/neckmon}" in
-    /*) bin=${NM_BIN:-build/neckmon} ;;
-    *) bin="$here/${NM_BIN:-build/neckmon}" ;;
-esac
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/nm_report.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-fails=0
-
-"$bin" run dummy_inputs/csv/NBDL_12g_1607.csv -o "$tmp/a" --quiet --no-html ||
-    { echo "FAIL: run"; exit 1; }
+"$bin" run dummy_inputs/csv/NBDL_12g_1607.csv -o "$tmp/a" --quiet --no-html || fatal "run"
 "$bin" run dummy_inputs/csv/NBDL_12g_1607.csv -o "$tmp/b" --quiet --no-html --rupture progressive ||
-    { echo "FAIL: run --rupture progressive"; exit 1; }
-expect_usage=$("$bin" run dummy_inputs/csv/NBDL_12g_1607.csv -o "$tmp/c" --rupture sometimes 2>&1)
-[ $? -eq 2 ] || { echo "FAIL: --rupture sometimes is not a usage error"; fails=$((fails + 1)); }
+    fatal "run --rupture progressive"
+expect_rc 2 "$bin" run dummy_inputs/csv/NBDL_12g_1607.csv -o "$tmp/c" --rupture sometimes # a usage error
 
-python3 - "$tmp/a/report.json" "$tmp/b/report.json" <<'PY' || fails=$((fails + 1))
+python3 - "$tmp/a/report.json" "$tmp/b/report.json" <<'PY' || fail "report.json checks"
 import json, math, sys
 
 rep = json.load(open(sys.argv[1]))
@@ -116,4 +104,4 @@ if bad:
     sys.exit(1)
 print("report.json: %d ligaments, %d probabilities recomputed, neck P(cat) max %.3f" % (len(ligs), checked, pcat_max))
 PY
-[ $fails -eq 0 ] && echo "report.sh: ok" || { echo "report.sh: $fails failed"; exit 1; }
+finish

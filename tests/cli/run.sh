@@ -3,36 +3,12 @@
 # out, in the drive modes t1 and t1-head; t1-neckload on a small test with upper-neck load cell
 # channels (NBDL has none: the error names them); results.mat with --mat; the usage and
 # bad-input exits. Run by `make test` with NM_BIN set to the built binary.
-set -u
-
-here=$(cd "$(dirname "$0")/../.." && pwd)
-cd "$here" || exit 1
-case "${NM_BIN:-build/neckmon}" in
-    /*) bin=${NM_BIN:-build/neckmon} ;;
-    *) bin="$here/${NM_BIN:-build/neckmon}" ;;
-esac
+. "$(dirname "$0")/lib/common.sh" || exit 1
 input=dummy_inputs/csv/NBDL_12g_1607.csv
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/nm_run.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-fails=0
-
-fail() {
-    echo "FAIL: $*"
-    fails=$((fails + 1))
-}
-
-# a command's exit code: expect_rc RC CMD...
-expect_rc() {
-    want=$1
-    shift
-    "$@" >"$tmp/out" 2>"$tmp/err"
-    got=$?
-    [ "$got" -eq "$want" ] || fail "'$*' exited $got, expected $want: $(head -c 300 "$tmp/err")"
-}
 
 # check report.json: check_report FILE SAMPLES [MODE [INPUT]] (python3 when there is one, else grep)
 check_report() {
-    if command -v python3 >/dev/null 2>&1; then
+    if have_python; then
         python3 - "$1" "$2" "${3:-t1}" "${4:-NBDL_12g_1607.csv}" <<'EOF' || fail "$1: report checks failed"
 import json, sys
 r = json.load(open(sys.argv[1]))
@@ -173,6 +149,12 @@ expect_rc 0 "$bin" run "$input" -o "$tmp/nh" --quiet --no-html
 grep -q "nij_mode" "$tmp/nh/timeseries.h5" || fail "--no-html: timeseries.h5 lost the criteria histories"
 expect_rc 0 "$bin" run --help
 grep -q -- "--mat" "$tmp/out" || fail "run --help does not mention --mat"
+# the integrator's options reach the solver and its report
+expect_rc 0 "$bin" run "$input" -o "$tmp/s" --quiet --no-html --t-end 0.05 --solver bdf-dense-aj \
+    --rtol 1e-5 --atol-scale 0.5
+grep -q '"name":[[:space:]]*"bdf-dense-aj"' "$tmp/s/report.json" || fail "--solver not in the report"
+grep -q '"rtol":[[:space:]]*1e-05' "$tmp/s/report.json" || fail "--rtol not in the report"
+grep -q '"atol_scale":[[:space:]]*0.5' "$tmp/s/report.json" || fail "--atol-scale not in the report"
 
 # ---------------------------------------------------------------- usage and bad input
 
@@ -183,6 +165,10 @@ grep -q "unknown drive mode 't1-hed' (t1, t1-head, t1-neckload)" "$tmp/err" ||
     fail "unknown mode: message $(cat "$tmp/err")"
 expect_rc 2 "$bin" run "$input" --t-end 5 -o "$tmp/x"
 expect_rc 2 "$bin" run "$input" --t-end abc -o "$tmp/x"
+expect_rc 2 "$bin" run "$input" --solver rk9 -o "$tmp/x"
+grep -q "solver is bdf-schur" "$tmp/err" || fail "unknown solver: message $(cat "$tmp/err")"
+expect_rc 2 "$bin" run "$input" --rtol 1 -o "$tmp/x"
+expect_rc 2 "$bin" run "$input" --atol-scale -1 -o "$tmp/x"
 printf 'time_s,t1.x [m]\n0,1\n0.001,abc\n' >"$tmp/bad.csv"
 expect_rc 3 "$bin" run "$tmp/bad.csv" -o "$tmp/x"
 grep -q "bad.csv" "$tmp/err" || fail "bad input: the file is not named: $(cat "$tmp/err")"
@@ -191,8 +177,4 @@ expect_rc 3 "$bin" run "$tmp/not1.csv" -o "$tmp/x"
 grep -q "t1" "$tmp/err" || fail "no T1 motion: message does not say t1: $(cat "$tmp/err")"
 [ -e "$tmp/x/report.json" ] && fail "a failed run left a report"
 
-if [ "$fails" -ne 0 ]; then
-    echo "run.sh: $fails failure(s)"
-    exit 1
-fi
-echo "run.sh: all checks passed"
+finish
