@@ -111,11 +111,10 @@ static inline void nm_test_table_free(nm_test_table *t)
         }                                                                                     \
     } while (0)
 
-/* add a channel of n samples to set: kind 0 a 50 Hz sine of amplitude 300 plus 0.125, kind 1 a
- * ramp 10 i - 3.25; code may be NULL */
-static inline void nm_test_add_channel(nm_chset *set, const char *name, const char *code,
-                                       const char *unit, double t0, double dt, size_t n, int cfc,
-                                       int kind)
+/* add a channel of n samples y (copied) to set; code and role may be NULL */
+static inline void nm_test_add_samples(nm_chset *set, const char *name, const char *code,
+                                       const char *role, const char *unit, double t0, double dt,
+                                       size_t n, int cfc, const double *y)
 {
     nm_channel c;
     nm_error err;
@@ -126,6 +125,8 @@ static inline void nm_test_add_channel(nm_chset *set, const char *name, const ch
         nm_assert_ok(nm_iso_code_parse(code, &c.iso, &err), &err);
         c.has_code = 1;
     }
+    if (role)
+        snprintf(c.role, sizeof c.role, "%s", role);
     snprintf(c.unit, sizeof c.unit, "%s", unit);
     snprintf(c.unit_in, sizeof c.unit_in, "%s", unit);
     c.t0 = t0;
@@ -133,10 +134,24 @@ static inline void nm_test_add_channel(nm_chset *set, const char *name, const ch
     c.n = n;
     c.cfc = cfc;
     c.y = malloc(n * sizeof *c.y);
-    for (size_t i = 0; i < n; i++)
-        c.y[i] = kind == 0 ? 300.0 * sin(2 * 3.14159265358979323846 * 50.0 * (t0 + (double)i * dt)) + 0.125
-                           : 10.0 * (double)i - 3.25;
+    assert_non_null(c.y);
+    memcpy(c.y, y, n * sizeof *c.y);
     nm_assert_ok(nm_chset_add(set, &c, &err), &err);
+}
+
+/* add a channel of n samples to set: kind 0 a 50 Hz sine of amplitude 300 plus 0.125, kind 1 a
+ * ramp 10 i - 3.25; code may be NULL */
+static inline void nm_test_add_channel(nm_chset *set, const char *name, const char *code,
+                                       const char *unit, double t0, double dt, size_t n, int cfc,
+                                       int kind)
+{
+    double *y = malloc(n * sizeof *y);
+    assert_non_null(y);
+    for (size_t i = 0; i < n; i++)
+        y[i] = kind == 0 ? 300.0 * sin(2 * 3.14159265358979323846 * 50.0 * (t0 + (double)i * dt)) + 0.125
+                         : 10.0 * (double)i - 3.25;
+    nm_test_add_samples(set, name, code, NULL, unit, t0, dt, n, cfc, y);
+    free(y);
 }
 
 // b equals a channel by channel: names, codes, units, time base, filter class, samples

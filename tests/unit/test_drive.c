@@ -17,24 +17,11 @@
 #define PI 3.14159265358979323846
 #define G 9.80665
 
-// a channel with a role and samples y[0..n-1] from t0 added to set (y copied; cfc its class)
+// a channel with a role (its name too) and samples y[0..n-1] from t0 added to set, unfiltered
 static void add_samples(nm_chset *set, const char *role, const char *unit, size_t n, double t0,
-                        double dt, const double *y, int cfc)
+                        double dt, const double *y)
 {
-    nm_channel c;
-    nm_error err;
-    memset(&c, 0, sizeof c);
-    snprintf(c.name, sizeof c.name, "%s", role);
-    snprintf(c.role, sizeof c.role, "%s", role);
-    snprintf(c.unit, sizeof c.unit, "%s", unit);
-    snprintf(c.unit_in, sizeof c.unit_in, "%s", unit);
-    c.t0 = t0;
-    c.dt = dt;
-    c.n = n;
-    c.cfc = cfc;
-    c.y = malloc(n * sizeof *c.y);
-    memcpy(c.y, y, n * sizeof *c.y);
-    nm_assert_ok(nm_chset_add(set, &c, &err), &err);
+    nm_test_add_samples(set, role, NULL, role, unit, t0, dt, n, 0, y);
 }
 
 // a channel with a role and samples f(t0 + i dt) added to set
@@ -45,7 +32,7 @@ static void add_role_from(nm_chset *set, const char *role, const char *unit, siz
     assert_non_null(y);
     for (size_t i = 0; i < n; i++)
         y[i] = f(t0 + (double)i * dt);
-    add_samples(set, role, unit, n, t0, dt, y, 0);
+    add_samples(set, role, unit, n, t0, dt, y);
     free(y);
 }
 
@@ -64,6 +51,80 @@ static double rel_ax(double t) { return 0.02 * pow(2 * PI / 0.3, 2) * cos(2 * PI
 static double t1_ax(double t) { return sled_a(t) + rel_ax(t); }
 static double zero(double t) { (void)t; return 0.0; }
 
+// the channel body.axis ("t1", "ax": t1.ax) from t0, samples f(t0 + i dt)
+static void add_axis(nm_chset *set, const char *body, const char *axis, const char *unit, size_t n,
+                     double t0, double dt, double (*f)(double t))
+{
+    char role[NM_ROLE_LEN];
+    snprintf(role, sizeof role, "%s.%s", body, axis);
+    add_role_from(set, role, unit, n, t0, dt, f);
+}
+
+// sensor-type channels of a sagittal motion of body from t0: ax(t), no az, no wy
+static void add_sensors(nm_chset *set, const char *body, size_t n, double t0, double dt,
+                        double (*ax)(double t))
+{
+    add_axis(set, body, "ax", "m/s^2", n, t0, dt, ax);
+    add_axis(set, body, "az", "m/s^2", n, t0, dt, zero);
+    add_axis(set, body, "wy", "rad/s", n, t0, dt, zero);
+}
+
+// film-type channels of a sagittal motion of body from t = 0 (relative to the sled): x(t), no z,
+// no ry
+static void add_film(nm_chset *set, const char *body, size_t n, double dt, double (*x)(double t))
+{
+    add_axis(set, body, "x", "m", n, 0.0, dt, x);
+    add_axis(set, body, "z", "m", n, 0.0, dt, zero);
+    add_axis(set, body, "ry", "rad", n, 0.0, dt, zero);
+}
+
+/* ---- the deck and what a test of it leaves to free (cmocka setup/teardown) ---- */
+
+typedef struct {
+    nm_model *m;         /* neckmodel/male50.json */
+    nm_chset set;        /* the test's channels; the mode comparisons: the pulse's T1 channels */
+    nm_drive_result ref; /* the mode comparisons: the t1-mode run of set */
+} deck;
+
+// the deck, loaded, with no channels and no reference run
+static int deck_setup(void **state)
+{
+    deck *f = calloc(1, sizeof *f);
+    nm_error err;
+    if (!f)
+        return -1;
+    *state = f;
+    nm_chset_init(&f->set);
+    return nm_model_load("neckmodel/male50.json", &f->m, &err) == NM_OK ? 0 : -1;
+}
+
+static int deck_teardown(void **state)
+{
+    deck *f = *state;
+    nm_drive_result_free(&f->ref);
+    nm_chset_free(&f->set);
+    nm_model_free(f->m);
+    free(f);
+    return 0;
+}
+
+// the NBDL 12 g test 1607 (film-type T1 and head, a sled channel) into set
+static void read_nbdl_1607(nm_chset *set)
+{
+    nm_error err;
+    nm_assert_ok(nm_read_channels("dummy_inputs/csv/NBDL_12g_1607.csv", NULL, set, &err), &err);
+}
+
+// the drive of set with the default options but for the mode; its status (r filled whatever it is)
+static nm_status drive_defaults_in(const nm_model *m, const nm_chset *set, nm_drive_mode mode,
+                                   nm_drive_result *r, nm_error *err)
+{
+    nm_drive_options o;
+    nm_drive_defaults(&o);
+    o.mode = mode;
+    return nm_drive_run(m, set, &o, NULL, NULL, r, err);
+}
+
 static void test_sled_acceleration_from_t1_accelerometer_and_film(void **state)
 {
     (void)state;
@@ -71,9 +132,7 @@ static void test_sled_acceleration_from_t1_accelerometer_and_film(void **state)
     nm_chset_init(&set);
     size_t n = 601;
     double dt = 0.0005;
-    add_role(&set, "t1.x", "m", n, dt, rel_x);
-    add_role(&set, "t1.z", "m", n, dt, zero);
-    add_role(&set, "t1.ry", "rad", n, dt, zero);
+    add_film(&set, "t1", n, dt, rel_x);
     nm_trajectory tr;
     nm_frame_accel fa;
     nm_error err;
@@ -162,13 +221,10 @@ static void run_pulse(const nm_model *m, int in_sled_frame, rel_path *p)
 
 static void test_sled_frame_equals_inertial_frame_seen_from_t1(void **state)
 {
-    (void)state;
-    nm_model *m;
-    nm_error err;
-    nm_assert_ok(nm_model_load("neckmodel/male50.json", &m, &err), &err);
+    const deck *f = *state;
     rel_path a, b;
-    run_pulse(m, 0, &a);
-    run_pulse(m, 1, &b);
+    run_pulse(f->m, 0, &a);
+    run_pulse(f->m, 1, &b);
     double peak = 0;
     for (int k = 0; k < 61; k++) {
         nm_assert_near(b.pitch[k], a.pitch[k], 1e-4);
@@ -177,7 +233,6 @@ static void test_sled_frame_equals_inertial_frame_seen_from_t1(void **state)
         peak = fmin(peak, a.pitch[k]);
     }
     assert_true(peak < -20 * PI / 180); // the pulse flexes the head: the comparison is not empty
-    nm_model_free(m);
 }
 
 // NBDL 12 g test 1607: without the sled's deceleration the passive head flexes little; with it
@@ -192,20 +247,17 @@ static double head_min_pitch(const nm_drive_result *r)
 
 static void test_nbdl_head_flexes_with_the_sled_deceleration(void **state)
 {
-    (void)state;
-    nm_model *m;
-    nm_chset set;
+    deck *f = *state;
     nm_error err;
-    nm_assert_ok(nm_model_load("neckmodel/male50.json", &m, &err), &err);
-    nm_assert_ok(nm_read_channels("dummy_inputs/csv/NBDL_12g_1607.csv", NULL, &set, &err), &err);
+    read_nbdl_1607(&f->set);
     nm_drive_options o;
     nm_drive_defaults(&o);
     nm_drive_result with, without;
-    nm_assert_ok(nm_drive_run(m, &set, &o, NULL, NULL, &with, &err), &err);
+    nm_assert_ok(nm_drive_run(f->m, &f->set, &o, NULL, NULL, &with, &err), &err);
     assert_true(with.frame.n > 0);
     assert_non_null(strstr(with.notes, "sled acceleration estimated"));
     o.sled_frame = 0;
-    nm_assert_ok(nm_drive_run(m, &set, &o, NULL, NULL, &without, &err), &err);
+    nm_assert_ok(nm_drive_run(f->m, &f->set, &o, NULL, NULL, &without, &err), &err);
     assert_int_equal(without.frame.n, 0);
     assert_non_null(strstr(without.notes, "treated as inertial"));
     double f_with = head_min_pitch(&with), f_without = head_min_pitch(&without);
@@ -216,28 +268,18 @@ static void test_nbdl_head_flexes_with_the_sled_deceleration(void **state)
     assert_int_equal(with.rec.n, 599);
     nm_drive_result_free(&with);
     nm_drive_result_free(&without);
-    nm_chset_free(&set);
-    nm_model_free(m);
 }
 
 static void test_missing_t1_channels_are_named(void **state)
 {
-    (void)state;
-    nm_model *m;
-    nm_chset set;
+    deck *f = *state;
     nm_error err;
-    nm_assert_ok(nm_model_load("neckmodel/male50.json", &m, &err), &err);
-    nm_chset_init(&set);
-    add_role(&set, "head.ax", "m/s^2", 100, 0.001, zero);
-    nm_drive_options o;
-    nm_drive_defaults(&o);
+    add_role(&f->set, "head.ax", "m/s^2", 100, 0.001, zero);
     nm_drive_result r;
-    assert_int_equal(nm_drive_run(m, &set, &o, NULL, NULL, &r, &err), NM_ERR_INPUT);
+    assert_int_equal(drive_defaults_in(f->m, &f->set, NM_DRIVE_T1, &r, &err), NM_ERR_INPUT);
     assert_non_null(strstr(err.msg, "t1.ax"));
     assert_non_null(strstr(err.msg, "t1.ry"));
     nm_drive_result_free(&r);
-    nm_chset_free(&set);
-    nm_model_free(m);
 }
 
 // ---------------------------------------------------------------- t1-head and t1-neckload
@@ -253,9 +295,7 @@ static double cmp_ax(double t) { return t >= 0 && t <= 0.1 ? -8 * G * sin(PI * t
 // the T1 channels of the pulse, n samples of dt from t0
 static void t1_pulse(nm_chset *set, size_t n, double t0, double dt)
 {
-    add_role_from(set, "t1.ax", "m/s^2", n, t0, dt, cmp_ax);
-    add_role_from(set, "t1.az", "m/s^2", n, t0, dt, zero);
-    add_role_from(set, "t1.wy", "rad/s", n, t0, dt, zero);
+    add_sensors(set, "t1", n, t0, dt, cmp_ax);
 }
 
 /* the drive of set in a mode, the other options default (D: the load cell's condyle offset)
@@ -311,30 +351,40 @@ static void neck_on_head(nm_dyn *d, const nm_run_record *r, size_t k, int at_c1,
     m3_tmul_v(Rh, a, acc);
 }
 
+/* neck_on_head (at_c1) at every sample k of a t1-mode run, with the run's own elements: nine
+ * numbers a sample, the wrench f and mo at 9 k and 9 k + 3, the head's acceleration at 9 k + 6
+ * (freed by the caller) */
+static double *neck_on_head_per_sample(const nm_model *m, const nm_drive_result *ref, int at_c1)
+{
+    const nm_run_record *r = &ref->rec;
+    nm_dyn d;
+    nm_error err;
+    nm_assert_ok(nm_dyn_init(&d, m, &ref->opt.dyn, &err), &err);
+    double *w = malloc(9 * r->n * sizeof *w);
+    assert_non_null(w);
+    for (size_t k = 0; k < r->n; k++)
+        neck_on_head(&d, r, k, at_c1, w + 9 * k, w + 9 * k + 3, w + 9 * k + 6);
+    nm_dyn_free(&d);
+    return w;
+}
+
 /* the head's channels of a t1-mode run: CG accelerations (head axes) and angular rates, as a
  * head accelerometer and rate sensor pack would give them */
 static void add_head_sensors(const nm_model *m, const nm_drive_result *ref, nm_chset *set)
 {
     static const char *ACC[3] = {"head.ax", "head.ay", "head.az"}, *W[3] = {"head.wx", "head.wy", "head.wz"};
     const nm_run_record *r = &ref->rec;
-    nm_dyn d;
-    nm_error err;
-    nm_assert_ok(nm_dyn_init(&d, m, &ref->opt.dyn, &err), &err); // the run's own elements
-    double *y = malloc(6 * r->n * sizeof *y);
-    for (size_t k = 0; k < r->n; k++) {
-        double f[3], mo[3], a[3];
-        neck_on_head(&d, r, k, 0, f, mo, a);
-        for (int i = 0; i < 3; i++) {
-            y[i * r->n + k] = a[i];
-            y[(3 + i) * r->n + k] = r->angvel[(k * NM_NBODY + NM_BODY_HEAD) * 3 + i];
-        }
-    }
+    double *w = neck_on_head_per_sample(m, ref, 0), *y = malloc(2 * r->n * sizeof *y);
     for (int i = 0; i < 3; i++) {
-        add_samples(set, ACC[i], "m/s^2", r->n, r->t[0], CMP_DT, y + i * r->n, 0);
-        add_samples(set, W[i], "rad/s", r->n, r->t[0], CMP_DT, y + (3 + i) * r->n, 0);
+        for (size_t k = 0; k < r->n; k++) {
+            y[k] = w[9 * k + 6 + i];
+            y[r->n + k] = r->angvel[(k * NM_NBODY + NM_BODY_HEAD) * 3 + i];
+        }
+        add_samples(set, ACC[i], "m/s^2", r->n, r->t[0], CMP_DT, y);
+        add_samples(set, W[i], "rad/s", r->n, r->t[0], CMP_DT, y + r->n);
     }
     free(y);
-    nm_dyn_free(&d);
+    free(w);
 }
 
 /* the upper-neck load of a t1-mode run as neckup channels (at_c1 as neck_on_head), read by a
@@ -346,13 +396,9 @@ static void add_neckup(const nm_model *m, const nm_drive_result *ref, int at_c1,
     static const char *ROLE[6] = {"neckup.fx", "neckup.fy", "neckup.fz",
                                   "neckup.mx", "neckup.my", "neckup.mz"};
     const nm_run_record *r = &ref->rec;
-    nm_dyn d;
-    nm_error err;
-    nm_assert_ok(nm_dyn_init(&d, m, &ref->opt.dyn, &err), &err); // the run's own elements
-    double *y = malloc(6 * r->n * sizeof *y);
+    double *w = neck_on_head_per_sample(m, ref, at_c1), *y = malloc(6 * r->n * sizeof *y);
     for (size_t k = 0; k < r->n; k++) {
-        double f[3], mo[3], a[3];
-        neck_on_head(&d, r, k, at_c1, f, mo, a);
+        const double *f = w + 9 * k, *mo = w + 9 * k + 3;
         double mp[3] = {mo[0] - D * f[1], mo[1] + D * f[0], mo[2]};
         for (int i = 0; i < 3; i++) {
             y[i * r->n + k] = f[i];
@@ -360,9 +406,9 @@ static void add_neckup(const nm_model *m, const nm_drive_result *ref, int at_c1,
         }
     }
     for (int i = 0; i < 6; i++)
-        add_samples(set, ROLE[i], i < 3 ? "N" : "N m", r->n, r->t[0], CMP_DT, y + i * r->n, 0);
+        add_samples(set, ROLE[i], i < 3 ? "N" : "N m", r->n, r->t[0], CMP_DT, y + i * r->n);
     free(y);
-    nm_dyn_free(&d);
+    free(w);
 }
 
 // pitch of body b at sample k (a sagittal motion): 2 atan2(q_y, q_w), degrees
@@ -397,41 +443,51 @@ static neck_diff compare_necks(const nm_run_record *a, const nm_run_record *b)
     return e;
 }
 
-// the deck, loaded
-static nm_model *load_deck(void)
+// the t1-mode reference of the mode comparisons: the pulse's T1 channels into f->set, and the run
+static void t1_reference(deck *f)
 {
-    nm_model *m;
-    nm_error err;
-    nm_assert_ok(nm_model_load("neckmodel/male50.json", &m, &err), &err);
-    return m;
+    t1_pulse(&f->set, CMP_N, 0.0, CMP_DT);
+    drive_mode(f->m, &f->set, NM_DRIVE_T1, 0, &f->ref);
 }
 
-// the t1-mode reference of the mode comparisons: the pulse's T1 channels, and the run
-static void t1_reference(const nm_model *m, nm_chset *t1, nm_drive_result *ref)
+// the deck and the reference (a failed drive fails the test)
+static int reference_setup(void **state)
 {
-    nm_chset_init(t1);
-    t1_pulse(t1, CMP_N, 0.0, CMP_DT);
-    drive_mode(m, t1, NM_DRIVE_T1, 0, ref);
+    if (deck_setup(state) != 0)
+        return -1;
+    t1_reference(*state);
+    return 0;
+}
+
+// the deck with its C0-C2 ligaments (alar, apical, TM) slack, and the reference in it
+static int slack_c0_c2_reference_setup(void **state)
+{
+    if (deck_setup(state) != 0)
+        return -1;
+    deck *f = *state;
+    for (int i = 0; i < f->m->nlig; i++)
+        if (f->m->lig[i].body_b == NM_BODY_HEAD && f->m->lig[i].body_a != BODY_C1)
+            f->m->lig[i].area = f->m->lig[i].damping = 0;
+    t1_reference(f);
+    return 0;
 }
 
 static void test_t1_head_with_the_head_motion_of_a_t1_run_reproduces_its_neck(void **state)
 {
-    (void)state;
-    nm_model *m = load_deck();
-    nm_chset set;
-    nm_drive_result ref, hd;
-    t1_reference(m, &set, &ref);
-    add_head_sensors(m, &ref, &set);
-    drive_mode(m, &set, NM_DRIVE_T1_HEAD, 0, &hd);
+    deck *f = *state;
+    const nm_drive_result *ref = &f->ref;
+    nm_drive_result hd;
+    add_head_sensors(f->m, ref, &f->set);
+    drive_mode(f->m, &f->set, NM_DRIVE_T1_HEAD, 0, &hd);
     assert_true(hd.head.n > 0 && !hd.head.film);
     double head_mm = 0;
-    for (size_t k = 0; k < ref.rec.n; k++) {
+    for (size_t k = 0; k < ref->rec.n; k++) {
         double dx[3];
         v3_sub(&hd.rec.pos[(k * NM_NBODY + NM_BODY_HEAD) * 3],
-               &ref.rec.pos[(k * NM_NBODY + NM_BODY_HEAD) * 3], dx);
+               &ref->rec.pos[(k * NM_NBODY + NM_BODY_HEAD) * 3], dx);
         head_mm = fmax(head_mm, 1e3 * v3_norm(dx));
     }
-    neck_diff e = compare_necks(&ref.rec, &hd.rec);
+    neck_diff e = compare_necks(&ref->rec, &hd.rec);
     print_message("t1-head against t1: head path within %.4f mm; C1-C7 within %.4f deg and %.4f mm "
                   "(C1 %.4f deg of a %.1f deg peak)\n", head_mm, e.pitch_deg, e.pos_mm,
                   e.c1_pitch_deg, e.c1_peak_deg);
@@ -440,24 +496,22 @@ static void test_t1_head_with_the_head_motion_of_a_t1_run_reproduces_its_neck(vo
     assert_true(e.pitch_deg < 0.05);
     assert_true(e.pos_mm < 0.05);
     assert_non_null(strstr(hd.notes, "not drift-corrected")); // sensors, no pre-event samples
-    nm_drive_result_free(&ref);
     nm_drive_result_free(&hd);
-    nm_chset_free(&set);
-    nm_model_free(m);
 }
 
-/* t1-neckload driven by the neck load of the reference run (as add_neckup: at_c1, D,
- * moment_sign; the drive told D) against that run; the run kept in keep unless NULL */
-static neck_diff neckload_against(const nm_model *m, const nm_chset *t1, const nm_drive_result *ref,
-                                  int at_c1, double D, double moment_sign, nm_drive_result *keep)
+/* t1-neckload driven by the pulse's T1 channels and the neck load of the reference run (as
+ * add_neckup: at_c1, D, moment_sign; the drive told D) against that run; the run kept in keep
+ * unless NULL */
+static neck_diff neckload_against(const deck *f, int at_c1, double D, double moment_sign,
+                                  nm_drive_result *keep)
 {
     nm_chset set;
     nm_error err;
-    nm_assert_ok(nm_chset_copy(&set, t1, &err), &err);
-    add_neckup(m, ref, at_c1, D, moment_sign, &set);
+    nm_assert_ok(nm_chset_copy(&set, &f->set, &err), &err);
+    add_neckup(f->m, &f->ref, at_c1, D, moment_sign, &set);
     nm_drive_result r;
-    drive_mode(m, &set, NM_DRIVE_T1_NECKLOAD, D, &r);
-    neck_diff e = compare_necks(&ref->rec, &r.rec);
+    drive_mode(f->m, &set, NM_DRIVE_T1_NECKLOAD, D, &r);
+    neck_diff e = compare_necks(&f->ref.rec, &r.rec);
     if (keep)
         *keep = r;
     else
@@ -467,24 +521,20 @@ static neck_diff neckload_against(const nm_model *m, const nm_chset *t1, const n
 }
 
 /* the mechanics of t1-neckload, exactly: in a deck whose C0-C2 ligaments are slack (all of the
- * head's load on the neck then acts on C1), the load of a t1-mode run written in t1-neckload's
- * own terms (C1's axes, about C1's condyle point; unfiltered, so the drive filters it at CFC 600)
- * drives C1-C7 of the headless neck along the run's path; with the moments' sign flipped it does
- * not; read by a load cell 17.78 mm above the condyles and reduced with D it matches again */
+ * head's load on the neck then acts on C1; slack_c0_c2_reference_setup), the load of a t1-mode
+ * run written in t1-neckload's own terms (C1's axes, about C1's condyle point; unfiltered, so the
+ * drive filters it at CFC 600) drives C1-C7 of the headless neck along the run's path; with the
+ * moments' sign flipped it does not; read by a load cell 17.78 mm above the condyles and reduced
+ * with D it matches again */
 static void test_t1_neckload_with_the_load_a_head_puts_on_c1_reproduces_the_t1_run(void **state)
 {
-    (void)state;
     const double D = 0.01778; // the Hybrid III's condyle offset (FMVSS 208 S6.6)
-    nm_model *m = load_deck();
-    for (int i = 0; i < m->nlig; i++)
-        if (m->lig[i].body_b == NM_BODY_HEAD && m->lig[i].body_a != BODY_C1)
-            m->lig[i].area = m->lig[i].damping = 0; // the C0-C2 alar, apical, TM
-    nm_chset t1;
-    nm_drive_result ref, nl;
-    t1_reference(m, &t1, &ref);
-    neck_diff e = neckload_against(m, &t1, &ref, 1, 0, 1, &nl);
-    neck_diff ef = neckload_against(m, &t1, &ref, 1, 0, -1, NULL);
-    neck_diff eo = neckload_against(m, &t1, &ref, 1, D, 1, NULL);
+    const deck *f = *state;
+    const nm_model *m = f->m;
+    nm_drive_result nl;
+    neck_diff e = neckload_against(f, 1, 0, 1, &nl);
+    neck_diff ef = neckload_against(f, 1, 0, -1, NULL);
+    neck_diff eo = neckload_against(f, 1, D, 1, NULL);
     print_message("t1-neckload against t1, the head loading C1 only: C1 pitch within %.4f deg of "
                   "a %.1f deg peak, C1-C7 within %.4f deg and %.4f mm; moments flipped: C1 off by "
                   "%.1f deg; load cell %.2f mm above the condyles: C1 within %.4f deg\n",
@@ -503,10 +553,7 @@ static void test_t1_neckload_with_the_load_a_head_puts_on_c1_reproduces_the_t1_r
         int on_head = m->lig[i].body_a == NM_BODY_HEAD || m->lig[i].body_b == NM_BODY_HEAD;
         assert_int_equal(isnan(nl.rec.strain[5 * (size_t)m->nlig + (size_t)i]) != 0, on_head);
     }
-    nm_drive_result_free(&ref);
     nm_drive_result_free(&nl);
-    nm_chset_free(&t1);
-    nm_model_free(m);
 }
 
 /* the sign convention on the whole deck: the upper-neck load of a t1-mode run as a J211 load
@@ -518,13 +565,9 @@ static void test_t1_neckload_with_the_load_a_head_puts_on_c1_reproduces_the_t1_r
  * moment is applied about C1's condyle point, off the head's by the C0-C1 joint's deflection */
 static void test_t1_neckload_with_the_j211_load_of_a_t1_run_follows_it_flipped_does_not(void **state)
 {
-    (void)state;
-    nm_model *m = load_deck();
-    nm_chset t1;
-    nm_drive_result ref;
-    t1_reference(m, &t1, &ref);
-    neck_diff e = neckload_against(m, &t1, &ref, 0, 0, 1, NULL);
-    neck_diff ef = neckload_against(m, &t1, &ref, 0, 0, -1, NULL);
+    const deck *f = *state;
+    neck_diff e = neckload_against(f, 0, 0, 1, NULL);
+    neck_diff ef = neckload_against(f, 0, 0, -1, NULL);
     print_message("t1-neckload against t1, J211 channels: C1 pitch within %.2f deg of a %.1f deg "
                   "peak, C1-C7 within %.2f mm; moments flipped: C1 off by %.1f deg, C1-C7 by "
                   "%.1f mm\n", e.c1_pitch_deg, e.c1_peak_deg, e.pos_mm, ef.c1_pitch_deg, ef.pos_mm);
@@ -532,9 +575,6 @@ static void test_t1_neckload_with_the_j211_load_of_a_t1_run_follows_it_flipped_d
     assert_true(e.pos_mm < 6);
     assert_true(ef.c1_pitch_deg > 20 * e.c1_pitch_deg);
     assert_true(ef.pos_mm > 10 * e.pos_mm);
-    nm_drive_result_free(&ref);
-    nm_chset_free(&t1);
-    nm_model_free(m);
 }
 
 /* the wrench's direction on its own: a J211 tension (+Fz, the neck pulling the head down) pulls
@@ -542,8 +582,7 @@ static void test_t1_neckload_with_the_j211_load_of_a_t1_run_follows_it_flipped_d
  * axes as C1 turns, the force acting at the condyles */
 static void test_neckload_tension_and_flexion_act_on_c1_as_the_head_would(void **state)
 {
-    (void)state;
-    nm_model *m = load_deck();
+    const nm_model *m = ((const deck *)*state)->m;
     nm_error err;
     nm_dyn d;
     nm_assert_ok(nm_dyn_init(&d, m, NULL, &err), &err);
@@ -567,7 +606,6 @@ static void test_neckload_tension_and_flexion_act_on_c1_as_the_head_would(void *
         }
     }
     nm_dyn_free(&d);
-    nm_model_free(m);
 }
 
 /* a sensor-type head moving with T1 but for an accelerometer offset: fitted over 50 ms of
@@ -584,9 +622,7 @@ static void drift_run(const nm_model *m, double t0, double bias, nm_drive_result
     nm_chset_init(&set);
     t1_pulse(&set, n, t0, dt);
     head_bias = bias;
-    add_role_from(&set, "head.ax", "m/s^2", n, t0, dt, biased_ax);
-    add_role_from(&set, "head.az", "m/s^2", n, t0, dt, zero);
-    add_role_from(&set, "head.wy", "rad/s", n, t0, dt, zero);
+    add_sensors(&set, "head", n, t0, dt, biased_ax);
     drive_mode(m, &set, NM_DRIVE_T1_HEAD, 0, r);
     nm_chset_free(&set);
 }
@@ -607,8 +643,8 @@ static double head_off_neutral(const nm_model *m, const nm_run_record *r)
 
 static void test_t1_head_sensor_drift_is_fitted_over_the_pre_event_samples(void **state)
 {
-    (void)state;
-    nm_model *m = load_deck();
+    const deck *f = *state;
+    const nm_model *m = f->m;
     nm_drive_result r;
     drift_run(m, -0.05, 0.5, &r); // 0.5 m/s^2 for 300 ms: 22.5 mm
     double left = head_off_neutral(m, &r.rec);
@@ -627,7 +663,6 @@ static void test_t1_head_sensor_drift_is_fitted_over_the_pre_event_samples(void 
     assert_non_null(strstr(r.notes, "warning: the prescribed head CoM"));
     assert_non_null(strstr(r.notes, "more than the neck can reach"));
     nm_drive_result_free(&r);
-    nm_model_free(m);
 }
 
 /* a head moving with T1, given in the other frame than T1: sensor-type (inertial) with a
@@ -638,33 +673,25 @@ static void test_t1_head_sensor_drift_is_fitted_over_the_pre_event_samples(void 
  * 0.5 mm with the sled channel */
 static void test_t1_head_of_the_other_kind_is_moved_by_the_sled(void **state)
 {
-    (void)state;
-    nm_model *m = load_deck();
+    const deck *f = *state;
+    const nm_model *m = f->m;
     const size_t n = 601;
     const double dt = 0.0005;
     nm_drive_result r;
     nm_chset a, b;
     nm_chset_init(&a);
-    add_role(&a, "t1.x", "m", n, dt, rel_x);
-    add_role(&a, "t1.z", "m", n, dt, zero);
-    add_role(&a, "t1.ry", "rad", n, dt, zero);
+    add_film(&a, "t1", n, dt, rel_x);
     add_role(&a, "t1.ax", "m/s^2", n, dt, t1_ax);
-    add_role(&a, "head.ax", "m/s^2", n, dt, t1_ax);
-    add_role(&a, "head.az", "m/s^2", n, dt, zero);
-    add_role(&a, "head.wy", "rad/s", n, dt, zero);
+    add_sensors(&a, "head", n, 0.0, dt, t1_ax);
     drive_mode(m, &a, NM_DRIVE_T1_HEAD, 0, &r);
     double off_a = head_off_neutral(m, &r.rec);
     assert_true(r.t1.film && !r.head.film && r.frame.n > 0);
     assert_non_null(strstr(r.notes, "moved into the sled frame"));
     nm_drive_result_free(&r);
     nm_chset_init(&b);
-    add_role(&b, "t1.ax", "m/s^2", n, dt, t1_ax);
-    add_role(&b, "t1.az", "m/s^2", n, dt, zero);
-    add_role(&b, "t1.wy", "rad/s", n, dt, zero);
+    add_sensors(&b, "t1", n, 0.0, dt, t1_ax);
     add_role(&b, "sled.ax", "m/s^2", n, dt, sled_a);
-    add_role(&b, "head.x", "m", n, dt, rel_x);
-    add_role(&b, "head.z", "m", n, dt, zero);
-    add_role(&b, "head.ry", "rad", n, dt, zero);
+    add_film(&b, "head", n, dt, rel_x);
     drive_mode(m, &b, NM_DRIVE_T1_HEAD, 0, &r);
     double off_b = head_off_neutral(m, &r.rec);
     assert_true(!r.t1.film && r.head.film && r.frame.n == 0); // an inertial T1: no sled frame
@@ -676,54 +703,42 @@ static void test_t1_head_of_the_other_kind_is_moved_by_the_sled(void **state)
     assert_true(off_b < 5e-4);
     nm_chset_free(&a);
     nm_chset_free(&b);
-    nm_model_free(m);
 }
 
 static void test_missing_head_and_neckload_channels_are_named(void **state)
 {
-    (void)state;
-    nm_model *m = load_deck();
-    nm_chset set;
+    deck *f = *state;
     nm_error err;
-    nm_chset_init(&set);
-    t1_pulse(&set, 201, 0.0, 1e-3);
-    add_role(&set, "neckup.fx", "N", 201, 1e-3, zero);
-    add_role(&set, "neckup.fz", "N", 201, 1e-3, zero);
-    add_role(&set, "head.ry", "rad", 201, 1e-3, zero);
-    nm_drive_options o;
-    nm_drive_defaults(&o);
+    t1_pulse(&f->set, 201, 0.0, 1e-3);
+    add_role(&f->set, "neckup.fx", "N", 201, 1e-3, zero);
+    add_role(&f->set, "neckup.fz", "N", 201, 1e-3, zero);
+    add_role(&f->set, "head.ry", "rad", 201, 1e-3, zero);
     nm_drive_result r;
-    o.mode = NM_DRIVE_T1_NECKLOAD;
-    assert_int_equal(nm_drive_run(m, &set, &o, NULL, NULL, &r, &err), NM_ERR_INPUT);
+    assert_int_equal(drive_defaults_in(f->m, &f->set, NM_DRIVE_T1_NECKLOAD, &r, &err), NM_ERR_INPUT);
     assert_non_null(strstr(err.msg, "mode t1-neckload needs neckup.fx, neckup.fz, neckup.my"));
     assert_non_null(strstr(err.msg, "missing neckup.my"));
     nm_drive_result_free(&r);
-    o.mode = NM_DRIVE_T1_HEAD;
-    assert_int_equal(nm_drive_run(m, &set, &o, NULL, NULL, &r, &err), NM_ERR_INPUT);
+    assert_int_equal(drive_defaults_in(f->m, &f->set, NM_DRIVE_T1_HEAD, &r, &err), NM_ERR_INPUT);
     assert_non_null(strstr(err.msg, "mode t1-head needs"));
     assert_non_null(strstr(err.msg, "missing head.ax, head.az, head.wy or head.aly, head.x, head.z"));
     assert_null(strstr(strstr(err.msg, "missing"), "head.ry")); // present: not named missing
     nm_drive_result_free(&r);
-    nm_chset_free(&set);
-    nm_model_free(m);
 }
 
 /* NBDL 12 g test 1607 in t1-head: film-type T1 and head (relative to the sled), the head put at
  * its neutral place relative to T1 at t = 0, and its pitch relative to T1 the measured one */
 static void test_nbdl_t1_head_starts_neutral_and_turns_as_measured(void **state)
 {
-    (void)state;
-    nm_model *m = load_deck();
-    nm_chset set;
-    nm_error err;
-    nm_assert_ok(nm_read_channels("dummy_inputs/csv/NBDL_12g_1607.csv", NULL, &set, &err), &err);
+    deck *f = *state;
+    const nm_model *m = f->m;
+    read_nbdl_1607(&f->set);
     nm_drive_result r;
-    drive_mode(m, &set, NM_DRIVE_T1_HEAD, 0, &r);
+    drive_mode(m, &f->set, NM_DRIVE_T1_HEAD, 0, &r);
     assert_true(r.head.film && r.t1.film && r.frame.n > 0);
     for (int i = 0; i < 3; i++)
         nm_assert_near(r.rec.pos[NM_BODY_HEAD * 3 + i] - r.rec.pos[NM_BODY_T1 * 3 + i],
                        m->body[NM_BODY_HEAD].com0[i] - m->body[NM_BODY_T1].com0[i], 1e-12);
-    const nm_channel *hry = nm_chset_by_role(&set, "head.ry"), *try = nm_chset_by_role(&set, "t1.ry");
+    const nm_channel *hry = nm_chset_by_role(&f->set, "head.ry"), *try = nm_chset_by_role(&f->set, "t1.ry");
     double worst = 0, peak = 0;
     for (size_t k = 0; k < r.rec.n; k++) {
         double measured = hry->y[k] - try->y[k], model = nm_run_head_pitch(&r.rec, k);
@@ -738,25 +753,23 @@ static void test_nbdl_t1_head_starts_neutral_and_turns_as_measured(void **state)
         assert_true(isfinite(pitch_deg(&r.rec, k, BODY_C1)));
     assert_non_null(strstr(r.notes, "head-T1 CoM distance ranges"));
     nm_drive_result_free(&r);
-    nm_chset_free(&set);
-    nm_model_free(m);
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sled_acceleration_from_t1_accelerometer_and_film),
-        cmocka_unit_test(test_sled_frame_equals_inertial_frame_seen_from_t1),
-        cmocka_unit_test(test_nbdl_head_flexes_with_the_sled_deceleration),
-        cmocka_unit_test(test_missing_t1_channels_are_named),
-        cmocka_unit_test(test_t1_head_with_the_head_motion_of_a_t1_run_reproduces_its_neck),
-        cmocka_unit_test(test_t1_neckload_with_the_load_a_head_puts_on_c1_reproduces_the_t1_run),
-        cmocka_unit_test(test_t1_neckload_with_the_j211_load_of_a_t1_run_follows_it_flipped_does_not),
-        cmocka_unit_test(test_neckload_tension_and_flexion_act_on_c1_as_the_head_would),
-        cmocka_unit_test(test_t1_head_sensor_drift_is_fitted_over_the_pre_event_samples),
-        cmocka_unit_test(test_t1_head_of_the_other_kind_is_moved_by_the_sled),
-        cmocka_unit_test(test_missing_head_and_neckload_channels_are_named),
-        cmocka_unit_test(test_nbdl_t1_head_starts_neutral_and_turns_as_measured),
+        cmocka_unit_test_setup_teardown(test_sled_frame_equals_inertial_frame_seen_from_t1, deck_setup, deck_teardown),
+        cmocka_unit_test_setup_teardown(test_nbdl_head_flexes_with_the_sled_deceleration, deck_setup, deck_teardown),
+        cmocka_unit_test_setup_teardown(test_missing_t1_channels_are_named, deck_setup, deck_teardown),
+        cmocka_unit_test_setup_teardown(test_t1_head_with_the_head_motion_of_a_t1_run_reproduces_its_neck, reference_setup, deck_teardown),
+        cmocka_unit_test_setup_teardown(test_t1_neckload_with_the_load_a_head_puts_on_c1_reproduces_the_t1_run, slack_c0_c2_reference_setup, deck_teardown),
+        cmocka_unit_test_setup_teardown(test_t1_neckload_with_the_j211_load_of_a_t1_run_follows_it_flipped_does_not, reference_setup, deck_teardown),
+        cmocka_unit_test_setup_teardown(test_neckload_tension_and_flexion_act_on_c1_as_the_head_would, deck_setup, deck_teardown),
+        cmocka_unit_test_setup_teardown(test_t1_head_sensor_drift_is_fitted_over_the_pre_event_samples, deck_setup, deck_teardown),
+        cmocka_unit_test_setup_teardown(test_t1_head_of_the_other_kind_is_moved_by_the_sled, deck_setup, deck_teardown),
+        cmocka_unit_test_setup_teardown(test_missing_head_and_neckload_channels_are_named, deck_setup, deck_teardown),
+        cmocka_unit_test_setup_teardown(test_nbdl_t1_head_starts_neutral_and_turns_as_measured, deck_setup, deck_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -203,6 +203,14 @@ static void expect_dataset(hid_t file, const char *name, int rank, hsize_t d0, h
     assert_string_equal(u, unit);
 }
 
+// an HDF5 file opened to read
+static hid_t open_h5(const char *path)
+{
+    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    assert_true(file >= 0);
+    return file;
+}
+
 // the atomic write left no temporary file beside path
 static void expect_no_temporary(const char *path)
 {
@@ -231,8 +239,7 @@ static void test_timeseries_h5_layout_and_numbers_read_back(void **state)
     assert_int_equal(nm_run_write_timeseries(&f->rec, f->m, &inputs, f->path, &err), NM_OK);
     nm_chset_free(&set);
 
-    hid_t file = H5Fopen(f->path, H5F_ACC_RDONLY, H5P_DEFAULT);
-    assert_true(file >= 0);
+    hid_t file = open_h5(f->path);
     size_t nl = (size_t)f->m->nlig;
     expect_dataset(file, "/time", 1, NS, 0, "s");
     expect_dataset(file, "/bodies/head/position", 2, NS, 3, "m");
@@ -298,8 +305,7 @@ static void test_timeseries_h5_criteria_histories_read_back(void **state)
     nm_error err;
     const nm_run_extras x = {NULL, &f->cr, NULL};
     nm_assert_ok(nm_run_write_timeseries(&f->rec, f->m, &x, f->path, &err), &err);
-    hid_t file = H5Fopen(f->path, H5F_ACC_RDONLY, H5P_DEFAULT);
-    assert_true(file >= 0);
+    hid_t file = open_h5(f->path);
     expect_dataset(file, "/criteria/time", 1, NS, 0, "s");
     expect_dataset(file, "/criteria/fz", 1, NS, 0, "N");
     expect_dataset(file, "/criteria/my_oc", 1, NS, 0, "N m");
@@ -342,8 +348,7 @@ static void test_timeseries_h5_ligament_crossings_and_levels_read_back(void **st
     nm_error err;
     const nm_run_extras x = {NULL, NULL, &f->ir};
     nm_assert_ok(nm_run_write_timeseries(&f->rec, f->m, &x, f->path, &err), &err);
-    hid_t file = H5Fopen(f->path, H5F_ACC_RDONLY, H5P_DEFAULT);
-    assert_true(file >= 0);
+    hid_t file = open_h5(f->path);
     size_t nl = (size_t)f->m->nlig;
     expect_dataset(file, "/ligaments/crossings", 2, nl, 3, "s");
     expect_dataset(file, "/ligaments/crossing_levels", 2, nl, 3, "1");
@@ -383,8 +388,7 @@ static void test_timeseries_h5_without_histories_or_injury_has_neither(void **st
     memset(&none, 0, sizeof none); // criteria computed without keep_histories
     const nm_run_extras x = {NULL, &none, NULL};
     nm_assert_ok(nm_run_write_timeseries(&f->rec, f->m, &x, f->path, &err), &err);
-    hid_t file = H5Fopen(f->path, H5F_ACC_RDONLY, H5P_DEFAULT);
-    assert_true(file >= 0);
+    hid_t file = open_h5(f->path);
     assert_true(H5Lexists(file, "/criteria", H5P_DEFAULT) == 0);
     assert_true(H5Lexists(file, "/ligaments/crossings", H5P_DEFAULT) == 0);
     assert_true(H5Lexists(file, "/ligaments/strain", H5P_DEFAULT) > 0);
@@ -437,6 +441,14 @@ static const char *mat_text(const matvar_t *v, char *out, size_t n)
                                                 : ((const char *)v->data)[i];
     out[len] = '\0';
     return out;
+}
+
+// a MAT file opened to read, no variable read yet
+static mat_file mat_open(const char *path)
+{
+    mat_file mf = {Mat_Open(path, MAT_ACC_RDONLY), {NULL}, 0};
+    assert_non_null(mf.mat);
+    return mf;
 }
 
 static void mat_close(mat_file *mf)
@@ -517,17 +529,28 @@ static void add_role(nm_chset *set, const char *name, const char *role, int cfc)
     nm_assert_ok(nm_chset_add(set, &c, &err), &err);
 }
 
-static void test_results_mat_holds_every_array_of_timeseries_h5(void **state)
+/* the fixture's record written with the n input channels ch (name, role; class cfc, samples as
+ * add_role): to results.mat alone, or if all with the criteria and injury results to
+ * timeseries.h5 and results.mat */
+static void write_with_inputs(fixture *f, const char *const ch[][2], size_t n, int cfc, int all)
 {
-    fixture *f = *state;
     nm_error err;
     nm_chset set;
     nm_chset_init(&set);
-    add_role(&set, "T1 x", "t1.x", 180);
-    const nm_run_extras x = {&set, &f->cr, &f->ir};
-    nm_assert_ok(nm_run_write_timeseries(&f->rec, f->m, &x, f->path, &err), &err);
+    for (size_t i = 0; i < n; i++)
+        add_role(&set, ch[i][0], ch[i][1], cfc);
+    const nm_run_extras x = {&set, all ? &f->cr : NULL, all ? &f->ir : NULL};
+    if (all)
+        nm_assert_ok(nm_run_write_timeseries(&f->rec, f->m, &x, f->path, &err), &err);
     nm_assert_ok(nm_run_write_results_mat(&f->rec, f->m, &x, f->mat, &err), &err);
     nm_chset_free(&set);
+}
+
+static void test_results_mat_holds_every_array_of_timeseries_h5(void **state)
+{
+    fixture *f = *state;
+    static const char *const input[][2] = {{"T1 x", "t1.x"}};
+    write_with_inputs(f, input, sizeof input / sizeof *input, 180, 1);
 
     FILE *fp = fopen(f->mat, "rb");
     char hdr[20] = "";
@@ -535,11 +558,9 @@ static void test_results_mat_holds_every_array_of_timeseries_h5(void **state)
     assert_int_equal(fread(hdr, 1, 19, fp), 19);
     fclose(fp);
     assert_string_equal(hdr, "MATLAB 7.3 MAT-file");
-    mat_file mf = {Mat_Open(f->mat, MAT_ACC_RDONLY), {NULL}, 0};
-    assert_non_null(mf.mat);
+    mat_file mf = mat_open(f->mat);
     assert_int_equal(Mat_GetVersion(mf.mat), MAT_FT_MAT73);
-    hid_t file = H5Fopen(f->path, H5F_ACC_RDONLY, H5P_DEFAULT);
-    assert_true(file >= 0);
+    hid_t file = open_h5(f->path);
 
     // `paths` lists every dataset of the HDF5 file once, and each holds the same there
     size_t n_h5 = 0;
@@ -597,18 +618,14 @@ static void test_results_mat_holds_every_array_of_timeseries_h5(void **state)
 static void test_results_mat_names_are_made_valid_and_unique(void **state)
 {
     fixture *f = *state;
-    nm_error err;
-    nm_chset set;
-    nm_chset_init(&set);
-    add_role(&set, "a", "t1.x", 0);
-    add_role(&set, "b", "t1_x", 0);      // the same MATLAB name as t1.x
-    add_role(&set, "c", "1st-role", 0);  // a leading digit and a dash
-    add_role(&set, "d", "paths", 0);     // fine below input, reserved only at the top
-    const nm_run_extras x = {&set, NULL, NULL};
-    nm_assert_ok(nm_run_write_results_mat(&f->rec, f->m, &x, f->mat, &err), &err);
-    nm_chset_free(&set);
-    mat_file mf = {Mat_Open(f->mat, MAT_ACC_RDONLY), {NULL}, 0};
-    assert_non_null(mf.mat);
+    static const char *const input[][2] = {
+        {"a", "t1.x"},
+        {"b", "t1_x"},     // the same MATLAB name as t1.x
+        {"c", "1st-role"}, // a leading digit and a dash
+        {"d", "paths"},    // fine below input, reserved only at the top
+    };
+    write_with_inputs(f, input, sizeof input / sizeof *input, 0, 0);
+    mat_file mf = mat_open(f->mat);
     char text[64];
     const char *want[][2] = {{"input.t1_x", "a"}, {"input.t1_x_2", "b"},
                              {"input.x1st_role", "c"}, {"input.paths", "d"}};
