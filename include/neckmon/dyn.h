@@ -17,7 +17,6 @@ typedef struct {
     int rate_effects;  /* the ligament lengthening-rate factor s(v) (default on) */
     int gravity;       /* gravity on the free bodies (default off, DESIGN.md) */
     int progressive_rupture; /* a ligament past e_fail stops carrying load (default off) */
-    unsigned char lig_disabled_types; /* unused bit field reserved */
     int muscles;       /* the deck's muscles act (default on; off: a ligamentous specimen) */
 } nm_dyn_options;
 
@@ -45,7 +44,7 @@ typedef struct {
      * top of its curves: set by nm_dyn_hold_pose so that the initial posture is an equilibrium;
      * 0 unless set */
     double joint_preload[NM_NJOINT][6];
-    unsigned char *lig_ruptured;   /* latched by nm_dyn_mark_ruptures */
+    unsigned char *lig_ruptured;   /* latched by sim at a ligament's e_fail root (take_roots) */
     /* muscles (m->nmus each): the activation is an input (set before nm_dyn_forces; 0 until set),
      * the path length, its lengthening rate and the tension are outputs */
     double *mus_act, *mus_length, *mus_rate, *mus_force;
@@ -97,9 +96,6 @@ double nm_dyn_hold_pose(nm_dyn *d, unsigned free_mask);
 
 /* kinetic energy of the bodies flagged in `free_mask` plus the elastic energy of all elements */
 double nm_dyn_energy(const nm_dyn *d, unsigned free_mask);
-
-/* latch rupture flags of ligaments whose strain is past e_fail; returns how many are new */
-int nm_dyn_mark_ruptures(nm_dyn *d);
 
 /* the analytic Jacobian of the equations of motion, in blocks per body (nm_dyn_jacobian). A
  * free body's state is 13 numbers r q v w (nm_body_state's order) with r' = v,

@@ -14,7 +14,7 @@
 
 nm_dyn_options nm_dyn_defaults(void)
 {
-    nm_dyn_options o = {1, 1, 0, 0, 0, 1};
+    nm_dyn_options o = {.damping = 1, .rate_effects = 1, .muscles = 1};
     return o;
 }
 
@@ -286,13 +286,3 @@ double nm_dyn_energy(const nm_dyn *d, unsigned free_mask)
     return E;
 }
 
-int nm_dyn_mark_ruptures(nm_dyn *d)
-{
-    int fresh = 0;
-    for (int i = 0; i < d->m->nlig; i++)
-        if (!d->lig_ruptured[i] && d->lig_active[i] && d->lig_strain[i] >= d->m->lig[i].e_fail) {
-            d->lig_ruptured[i] = 1;
-            fresh++;
-        }
-    return fresh;
-}

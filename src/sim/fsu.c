@@ -209,7 +209,7 @@ static int equilibrium_stepped(unit *u, double *x, double theta_prev, double the
 // the unit's bodies, joints and ligaments switched on; everything else off
 static nm_status unit_init(unit *u, const nm_model *m, int fixed, int loaded, nm_error *err)
 {
-    nm_dyn_options o = {0, 0, 0, 0, 0, 0}; /* quasi-static, no muscles: a ligamentous specimen */
+    nm_dyn_options o = {0}; /* quasi-static, no muscles: a ligamentous specimen */
     nm_status st = nm_dyn_init(&u->d, m, &o, err);
     if (st != NM_OK)
         return st;

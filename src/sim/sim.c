@@ -30,7 +30,6 @@ struct nm_sim {
     nm_frame_fn frame;
     void *frame_ctx;
     const nm_activation *act; /* muscle activation a(t); NULL: every activation 0 */
-    double hold_residual;     /* the largest load left by nm_dyn_hold_pose at t0 */
     /* watched strain levels: the caller's n_watch, then every ligament's e_fail */
     int n_watch, n_roots;
     int *root_lig, *root_dir, *root_info;
@@ -539,15 +538,12 @@ static int roots(sunrealtype t, N_Vector y, sunrealtype *g, void *user)
 }
 
 /* a root return at tr: the first crossings recorded; a rupture under progressive rupture
- * latches the ligament slack and restarts the integrator there. 1 if restarted. */
-static int take_roots(nm_sim *s, double tr, nm_error *err, nm_status *st)
+ * latches the ligament slack and restarts the integrator there */
+static nm_status take_roots(nm_sim *s, double tr, nm_error *err)
 {
-    *st = NM_OK;
     s->root_returns++;
-    if (CVodeGetRootInfo(s->cvode, s->root_info) != CV_SUCCESS) {
-        *st = nm_error_set(err, NM_ERR_SOLVER, NULL, 0, NULL, "CVodeGetRootInfo failed");
-        return 0;
-    }
+    if (CVodeGetRootInfo(s->cvode, s->root_info) != CV_SUCCESS)
+        return nm_error_set(err, NM_ERR_SOLVER, NULL, 0, NULL, "CVodeGetRootInfo failed");
     int restart = 0;
     for (int w = 0; w < s->n_roots; w++) {
         if (s->root_info[w] <= 0 || s->root_done[w])
@@ -565,13 +561,11 @@ static int take_roots(nm_sim *s, double tr, nm_error *err, nm_status *st)
         nm_sim_get_stats(s, &now);
         s->before = now;
     }
-    if (restart && CVodeReInit(s->cvode, tr, s->y) != CV_SUCCESS) {
-        *st = nm_error_set(err, NM_ERR_SOLVER, NULL, 0, NULL, "CVodeReInit after a rupture at "
-                           "t = %.6g s failed", tr);
-        return 0;
-    }
+    if (restart && CVodeReInit(s->cvode, tr, s->y) != CV_SUCCESS)
+        return nm_error_set(err, NM_ERR_SOLVER, NULL, 0, NULL, "CVodeReInit after a rupture at "
+                            "t = %.6g s failed", tr);
     s->evaluated = 0;
-    return restart;
+    return NM_OK;
 }
 
 // ---------------------------------------------------------------- set-up
@@ -767,7 +761,7 @@ nm_status nm_sim_reset(nm_sim *s, double t0, nm_error *err)
         return st;
     memset(s->dyn.joint_preload, 0, sizeof s->dyn.joint_preload);
     if (s->opt.hold_pose) // the elements in equilibrium at t0 (dyn.h, nm_dyn_hold_pose)
-        s->hold_residual = nm_dyn_hold_pose(&s->dyn, nm_sim_free_mask(s));
+        nm_dyn_hold_pose(&s->dyn, nm_sim_free_mask(s)); // its residual is test_muscles' to check
     return solver_init(s, err);
 }
 
@@ -828,12 +822,9 @@ nm_status nm_sim_run(nm_sim *s, const double *t_out, size_t n, nm_output_fn out,
                                         "CVODE failed at t = %.6g s (flag %d: %s)", (double)tret,
                                         flag, CVodeGetReturnFlagName(flag));
                 }
-                if (flag == CV_ROOT_RETURN) {
-                    nm_status rs;
-                    take_roots(s, tret, err, &rs);
-                    if (rs != NM_OK)
-                        return rs;
-                }
+                nm_status rs;
+                if (flag == CV_ROOT_RETURN && (rs = take_roots(s, tret, err)) != NM_OK)
+                    return rs;
             } while (flag == CV_ROOT_RETURN && tret < tk);
             s->t = tk;
         }

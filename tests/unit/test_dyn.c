@@ -346,8 +346,8 @@ static void test_ligament_law_by_hand(void **state)
     nm_ligament l = {0};
     l.l0 = 0.01; l.area = 20e-6; l.e_toe = 0.15; l.E_toe = 2e6; l.E_lin = 8e6;
     l.m_rate = 1.3; l.v_ref = 0.01; l.damping = 5.0; l.e_trauma = 0.6; l.e_fail = 0.9;
-    nm_dyn_options quasi = {0, 0, 0, 0, 0, 0}, rate = {0, 1, 0, 0, 0, 0};
-    nm_dyn_options full = {1, 1, 0, 1, 0, 0};
+    nm_dyn_options quasi = {0}, rate = {.rate_effects = 1};
+    nm_dyn_options full = {.damping = 1, .rate_effects = 1, .progressive_rupture = 1};
     // toe: A E_toe e
     nm_assert_near(nm_ligament_tension(&l, 0.08, 0.0, &quasi, 0), 20e-6 * 2e6 * 0.08, 1e-12);
     // linear: A (E_toe e_toe + E_lin (e - e_toe))
@@ -366,7 +366,7 @@ static void test_ligament_law_by_hand(void **state)
     nm_assert_near(nm_ligament_tension(&l, 0.4, 1.0, &rate, 0), s * 20e-6 * (2e6 * 0.15 + 8e6 * 0.25), 1e-9);
     // below v_ref no rate effect; damping adds c v while taut
     nm_assert_near(nm_ligament_tension(&l, 0.4, 0.005, &rate, 0), 20e-6 * (2e6 * 0.15 + 8e6 * 0.25), 1e-9);
-    nm_dyn_options damp = {1, 0, 0, 0, 0, 0};
+    nm_dyn_options damp = {.damping = 1};
     nm_assert_near(nm_ligament_tension(&l, 0.4, 0.2, &damp, 0), 20e-6 * (2e6 * 0.15 + 8e6 * 0.25) + 1.0, 1e-9);
     // the stored energy is the integral of the force: check by finite differences
     double h = 1e-6;

@@ -265,7 +265,7 @@ static void test_ligament_tension_slopes_match_differences(void **state)
         }
     print_message("worst slope error %.2e\n", worst);
     assert_true(worst < 1e-5);
-    nm_dyn_options rate = {0, 1, 0, 0, 0, 0};
+    nm_dyn_options rate = {.rate_effects = 1};
     double sigma_A = nm_ligament_tension(&l, 0.4, 0.0, &rate, 0);
     for (double x = 1.3; x < 20; x *= 7.0)
         nm_assert_near(nm_ligament_tension(&l, 0.4, x * l.v_ref, &rate, 0),
