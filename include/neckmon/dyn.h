@@ -44,6 +44,7 @@ typedef struct {
      * top of its curves: set by nm_dyn_hold_pose so that the initial posture is an equilibrium;
      * 0 unless set */
     double joint_preload[NM_NJOINT][6];
+    double joint_Ry[NM_NJOINT][9]; /* each joint frame's pitch by its tilt, from m at init */
     unsigned char *lig_ruptured;   /* latched by sim at a ligament's e_fail root (take_roots) */
     /* muscles (m->nmus each): the activation is an input (set before nm_dyn_forces; 0 until set),
      * the path length, its lengthening rate and the tension are outputs */

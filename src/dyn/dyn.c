@@ -47,6 +47,8 @@ nm_status nm_dyn_init(nm_dyn *d, const nm_model *m, const nm_dyn_options *opt, n
     d->mus_force = d->mus_act + 3 * nm;
     memset(d->mus_active, d->opt.muscles ? 1 : 0, nm);
     memset(d->joint_active, 1, sizeof d->joint_active);
+    for (int j = 0; j < NM_NJOINT; j++)
+        mat_rot_y(m->joint[j].tilt, d->joint_Ry[j]);
     for (int b = 0; b < NM_NBODY; b++) {
         memcpy(d->bs[b].r, m->body[b].com0, sizeof d->bs[b].r);
         d->bs[b].q[0] = 1.0;
@@ -103,10 +105,9 @@ void nm_dyn_apply(nm_dyn *d, int b, const double f[3], const double x[3])
 static void joint_rotation(const nm_dyn *d, int j, double A[9], double th[3])
 {
     const nm_joint *jt = &d->m->joint[j];
-    double Ry[9], B[9], Rr[9];
-    mat_rot_y(jt->tilt, Ry);
-    m3_mul(d->R[jt->lower], Ry, A); // joint frame in the world
-    m3_mul(d->R[jt->upper], Ry, B); // the upper body's matching frame
+    double B[9], Rr[9];
+    m3_mul(d->R[jt->lower], d->joint_Ry[j], A); // joint frame in the world
+    m3_mul(d->R[jt->upper], d->joint_Ry[j], B); // the upper body's matching frame
     m3_tmul(A, B, Rr);
     mat_to_rotvec(Rr, th);
 }

@@ -43,9 +43,8 @@ double nm_dyn_hold_pose(nm_dyn *d, unsigned free_mask)
         const nm_joint *jt = &d->m->joint[j];
         if (!(free_mask & (1u << b)) || !d->joint_active[j])
             continue;
-        double Ry[9], A[9], oU[3], arm[3], fw[3], mw[3], c[3];
-        mat_rot_y(jt->tilt, Ry);
-        m3_mul(d->R[jt->lower], Ry, A);
+        double A[9], oU[3], arm[3], fw[3], mw[3], c[3];
+        m3_mul(d->R[jt->lower], d->joint_Ry[j], A);
         m3_mul_v(d->R[b], jt->centre_upper, arm);
         v3_add(d->bs[b].r, arm, oU);
         for (int k = 0; k < 3; k++)

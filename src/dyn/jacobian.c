@@ -461,10 +461,9 @@ static void joint_jac(const nm_dyn *d, int j, nm_dyn_jac *J)
     const nm_joint *jt = &d->m->joint[j];
     int lo = jt->lower, up = jt->upper, body[2] = {lo, up};
     // the forward quantities, as joint_load computes them
-    double Ry[9], A[9], B[9];
-    mat_rot_y(jt->tilt, Ry);
-    m3_mul(d->R[lo], Ry, A);
-    m3_mul(d->R[up], Ry, B);
+    double A[9], B[9];
+    m3_mul(d->R[lo], d->joint_Ry[j], A);
+    m3_mul(d->R[up], d->joint_Ry[j], B);
     point pL, pU;
     point_eval(d, lo, jt->centre_lower, &pL);
     point_eval(d, up, jt->centre_upper, &pU);
