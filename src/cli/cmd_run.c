@@ -327,6 +327,8 @@ static cJSON *solver_json(const run_result *res)
     cJSON_AddNumberToObject(st, "lin_setups", (double)res->stats.lin_setups);
     cJSON_AddNumberToObject(st, "nonlin_iters", (double)res->stats.nonlin_iters);
     cJSON_AddNumberToObject(st, "err_test_fails", (double)res->stats.err_test_fails);
+    cJSON_AddNumberToObject(st, "root_evals", (double)res->stats.root_evals);
+    cJSON_AddNumberToObject(st, "root_returns", (double)res->stats.root_returns);
     cJSON_AddNumberToObject(st, "quat_drift", res->stats.quat_drift);
     cJSON_AddNumberToObject(s, "wall_s", res->wall_s);
     return s;

@@ -155,6 +155,8 @@ expect_rc 0 "$bin" run "$input" -o "$tmp/s" --quiet --no-html --t-end 0.05 --sol
 grep -q '"name":[[:space:]]*"bdf-dense-aj"' "$tmp/s/report.json" || fail "--solver not in the report"
 grep -q '"rtol":[[:space:]]*1e-05' "$tmp/s/report.json" || fail "--rtol not in the report"
 grep -q '"atol_scale":[[:space:]]*0.5' "$tmp/s/report.json" || fail "--atol-scale not in the report"
+grep -q '"root_returns":[[:space:]]*[1-9]' "$tmp/r/report.json" ||
+    fail "no root returns (the limit crossings) in the report's solver statistics"
 
 # ---------------------------------------------------------------- usage and bad input
 
