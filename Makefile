@@ -90,12 +90,13 @@ deps:
 check-deps:
 	@tools/deps.sh --check $(DEB_PACKAGES) || tools/deps.sh $(DEB_PACKAGES)
 
-check-test-deps:
+check-test-deps: | check-deps
 	@tools/deps.sh --check $(DEB_TEST) || tools/deps.sh $(DEB_TEST)
 
 # ---------------------------------------------------------------- build
 
-$(BUILD)/obj/%.o: %.c $(HEADERS)
+# the packages are checked (and installed) before anything compiles, also under make -j
+$(BUILD)/obj/%.o: %.c $(HEADERS) | check-deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
@@ -107,13 +108,13 @@ $(LIB): $(LIB_OBJ)
 $(BIN): $(CLI_OBJ) $(LIB)
 	$(CC) $(LDFLAGS) $(CLI_OBJ) $(LIB) $(BIN_LIBS) -o $@
 
-$(BUILD)/tests/%: tests/unit/%.c tests/nm_test.h $(LIB) $(HEADERS)
+$(BUILD)/tests/%: tests/unit/%.c tests/nm_test.h $(LIB) $(HEADERS) | check-test-deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) $(LDFLAGS) $< $(LIB) $(LDLIBS) -lcmocka -o $@
 
 # validation against the human experiments in ../shared/reference/validation; each writes its
 # comparison table to $(BUILD)/validation/<name>.md
-$(BUILD)/tests/validation/%: tests/validation/%.c tests/nm_test.h $(wildcard tests/validation/*.h) $(LIB) $(HEADERS)
+$(BUILD)/tests/validation/%: tests/validation/%.c tests/nm_test.h $(wildcard tests/validation/*.h) $(LIB) $(HEADERS) | check-test-deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) -DNM_VALIDATION_DIR='"$(BUILD)/validation"' $(CFLAGS) $(LDFLAGS) $< $(LIB) $(LDLIBS) -lcmocka -o $@
 
