@@ -48,6 +48,10 @@ typedef struct {
     int step_to_outputs;   /* 1: the solver stops at every output time (no interpolation) */
     int hold_pose;         /* 1: preload the joints so that the initial posture is an equilibrium
                               of the elements (nm_dyn_hold_pose; default 0, the drive sets it) */
+    int output_thread;     /* 1: nm_sim_run evaluates its outputs and calls the output callback
+                              on a second thread (src/sim/outq.h), beside the integration: the
+                              same numbers, some 10 % less wall time where a core is free. The
+                              callback must then not touch the sim. Default 0 */
     nm_dyn_options dyn;
 } nm_sim_options;
 

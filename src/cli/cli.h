@@ -30,6 +30,9 @@ int nm_cli_find_data(const char *subdir, const char *name, const char *given, ch
 /* the subcommands */
 /* heap set-up against page faults, first thing in main (mem.c) */
 void nm_cli_memory_setup(void);
+/* after nm_cli_memory_setup: the heap's first `bytes` faulted in by a second thread, beside the
+ * caller's work (src/cli/mem.c; nothing on one processor or without MADV_POPULATE_WRITE) */
+void nm_cli_memory_prefault(size_t bytes);
 
 int nm_cmd_channels(int argc, char **argv);
 int nm_cmd_convert(int argc, char **argv);

@@ -125,10 +125,13 @@ static int parse_args(int argc, char **argv, batch_opts *o, char **run_argv, int
     if (o->n_args == 0)
         return nm_cli_usage("batch", "needs at least one INPUT");
     int rc = nm_run_parse_args(nrun, run_argv, 0, 0, &o->run, done);
-    if (!o->jobs) {
-        long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    if (!o->jobs)
         o->jobs = o->mpi ? 1 : cores > 0 ? (int)cores : 1;
-    }
+    /* a simulation's second thread only where the jobs leave processors to spare (an MPI rank
+     * cannot know what else runs on its node) */
+    if (!o->run.threads)
+        o->run.threads = !o->mpi && cores >= 2L * o->jobs ? 2 : 1;
     return rc;
 }
 

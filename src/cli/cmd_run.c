@@ -22,6 +22,7 @@
 #include "neckmon/html.h"
 #include "neckmon/report.h"
 #include "neckmon/sim.h"
+#include "report/layout.h"
 
 #define REPORT_SCHEMA "neckmon-report-1"
 #define PI 3.14159265358979323846
@@ -60,6 +61,9 @@ static void help(void)
            "                    bdf-band, adams (README \"Speed\")\n"
            "  --rtol X          relative tolerance (default 1e-4)\n"
            "  --atol-scale X    absolute tolerances' scale (default 0.2: 0.2 um, 2e-5 m/s, ...)\n"
+           "  --threads N       1, or 2: the simulation's outputs evaluated on a second thread\n"
+           "                    beside the integration (the same numbers; default 2 when there\n"
+           "                    are two processors or more)\n"
            "  --quiet           print nothing on success (no summary, no progress bar)\n"
            "  --json            print report.json on stdout too\n\n"
            "exit codes: 0 ok, 1 failure (solver, data files not found, writing), 2 usage error,\n"
@@ -123,6 +127,11 @@ int nm_run_parse_args(int argc, char **argv, int first, int need_input, nm_run_o
         } else if (strcmp(a, "--atol-scale") == 0) {
             if (nm_cli_number(more ? argv[++i] : NULL, &o->atol_scale) != 0 || !(o->atol_scale > 0))
                 return nm_cli_usage("run", "--atol-scale needs a positive number");
+        } else if (strcmp(a, "--threads") == 0) {
+            double v;
+            if (nm_cli_number(more ? argv[++i] : NULL, &v) != 0 || (v != 1 && v != 2))
+                return nm_cli_usage("run", "--threads is 1 or 2");
+            o->threads = (int)v;
         } else if (strcmp(a, "--solver") == 0) {
             if (!more || (o->solver = nm_solver_parse(argv[++i])) < 0)
                 return nm_cli_usage("run", "--solver is bdf-schur, bdf-dense-aj, bdf-dense, bdf-band or adams");
@@ -224,6 +233,7 @@ static nm_status simulate(const nm_run_data *d, const nm_chset *set, const nm_cr
         dopt.sim.rtol = o->rtol;
     if (o->atol_scale > 0)
         dopt.sim.atol_scale = o->atol_scale;
+    dopt.sim.output_thread = o->threads ? o->threads == 2 : sysconf(_SC_NPROCESSORS_ONLN) >= 2;
     double D = cr->dummy.condyle_offset_m.value;
     if (dopt.mode == NM_DRIVE_T1_NECKLOAD && !cr->loads_from_head && isfinite(D))
         dopt.condyle_offset_m = D;
@@ -378,9 +388,10 @@ static cJSON *report_json(const run_opts *o, const char *model_path, const nm_mo
     cJSON_AddStringToObject(mo, "sha256", m->sha256);
     cJSON_AddItemToObject(root, "solver", solver_json(res));
     cJSON *tj = cJSON_AddObjectToObject(root, "timing");
-    cJSON_AddStringToObject(tj, "note", "wall time of each stage in s; output is timeseries.h5 "
-                            "(and results.mat with --mat); report.html and report.json are "
-                            "written after");
+    cJSON_AddStringToObject(tj, "note", "wall time of each stage in s; output is from the end "
+                            "of the simulation until timeseries.h5 (and results.mat with --mat) "
+                            "are on disk, report.html written meanwhile; report.json is written "
+                            "after");
     cJSON_AddNumberToObject(tj, "load_model_tables_s", tm->load);
     cJSON_AddNumberToObject(tj, "import_s", tm->import);
     cJSON_AddNumberToObject(tj, "filter_criteria_s", tm->criteria);
@@ -527,43 +538,172 @@ static void run_state_free(run_state *s)
     nm_drive_result_free(&s->res);
 }
 
-// timeseries.h5 and, with --mat, results.mat: the record with the input channels, the
-// criteria's histories and the ligaments' crossings; their wall time into the report's timing
-static nm_status write_results(const run_opts *o, const nm_run_data *d, const char *dir,
-                               run_state *s, const nm_injury_result *ir, nm_error *err)
-{
-    char path[PATH_MAX + 64];
-    struct timespec t0;
-    clock_gettime(CLOCK_MONOTONIC, &t0);
-    const nm_run_extras x = {&s->set, &s->cr, ir};
-    snprintf(path, sizeof path, "%s/timeseries.h5", dir);
-    nm_status st = nm_run_write_timeseries(&s->res.rec, d->model, &x, path, err);
-    snprintf(path, sizeof path, "%s/results.mat", dir);
-    if (st == NM_OK && o->mat)
-        st = nm_run_write_results_mat(&s->res.rec, d->model, &x, path, err);
-    s->tm.output = elapsed_s(&t0);
-    return st;
-}
+/* ---------------------------------------------------------------- the results writer */
 
-/* write_results on a thread of its own, beside report.html: the two touch no common state (the
- * record, channels and criteria are only read; HDF5 and matio are used by this thread alone),
- * and on two cores the HDF5 writing and its fsync overlap the HTML */
+/* timeseries.h5 and, with --mat, results.mat are written by a thread of their own, which owns
+ * HDF5 (matio calls it too) for the run: the library is not thread-safe. The thread sets HDF5
+ * up while the run loads, sleeps through the simulation, writes the record's part of the file
+ * as soon as the simulation is done and the rest once the injury assessment is, then both
+ * files, while the main thread writes report.html. The main thread moves it through the stages
+ * below; every run ends it (writer_end) before its data go. */
+typedef enum {
+    WRITER_SETUP,  /* the run loads and simulates */
+    WRITER_RECORD, /* the record, channels and criteria are final and the folder exists */
+    WRITER_INJURY, /* the injury result is final too */
+    WRITER_CANCEL  /* the run failed: nothing is written */
+} writer_stage;
+
 typedef struct {
+    pthread_mutex_t lock;
+    pthread_cond_t go;     /* stage moved on */
+    pthread_cond_t ready;  /* set_up became 1 */
+    writer_stage stage;    /* under lock */
+    int set_up;            /* under lock: HDF5 is set up, the thread leaves it alone until
+                              WRITER_RECORD (the importers may call it meanwhile) */
+    pthread_t thread;
+    int threaded;          /* the thread runs (else writer_end does the work itself) */
+    int ended;
+    char h5_path[PATH_MAX + 64];
+    /* published with the stage that makes them final */
     const run_opts *o;
     const nm_run_data *d;
     const char *dir;
-    run_state *s;
+    const run_state *s;
     const nm_injury_result *ir;
+    struct timespec t_sim_end; /* output_s counts from here */
+    /* the outcome, read after the join */
     nm_status st;
     nm_error err;
-} results_job;
+    double output_s;       /* the simulation's end to both files on disk, s */
+} results_writer;
 
-static void *results_thread(void *arg)
+// the main thread: the writer may go on to stage
+static void writer_move(results_writer *w, writer_stage stage)
 {
-    results_job *w = arg;
-    nm_error_clear(&w->err);
-    w->st = write_results(w->o, w->d, w->dir, w->s, w->ir, &w->err);
+    pthread_mutex_lock(&w->lock);
+    w->stage = stage;
+    pthread_cond_signal(&w->go);
+    pthread_mutex_unlock(&w->lock);
+}
+
+// the writer: block until the main thread moves past stage `past`; the stage it is at
+static writer_stage writer_wait(results_writer *w, writer_stage past)
+{
+    pthread_mutex_lock(&w->lock);
+    if (!w->set_up) {
+        w->set_up = 1;
+        pthread_cond_signal(&w->ready);
+    }
+    while (w->stage <= past)
+        pthread_cond_wait(&w->go, &w->lock);
+    writer_stage stage = w->stage;
+    pthread_mutex_unlock(&w->lock);
+    return stage;
+}
+
+// the writer's whole job: HDF5 set up, the record, the rest, both files
+static void writer_run(results_writer *w)
+{
+    nm_timeseries_file *ts = NULL;
+    w->st = nm_timeseries_begin(w->h5_path, &ts, &w->err);
+    writer_stage stage = writer_wait(w, WRITER_SETUP);
+    nm_run_extras x = {NULL, NULL, NULL};
+    if (stage != WRITER_CANCEL && w->st == NM_OK) {
+        x.set = &w->s->set;
+        x.criteria = &w->s->cr;
+        w->st = nm_timeseries_add(ts, &w->s->res.rec, w->d->model, &x, NM_LAYOUT_BEFORE_INJURY,
+                                  &w->err);
+    }
+    if (stage != WRITER_CANCEL)
+        stage = writer_wait(w, WRITER_RECORD);
+    if (stage != WRITER_CANCEL && w->st == NM_OK) {
+        x.injury = w->ir;
+        w->st = nm_timeseries_add(ts, &w->s->res.rec, w->d->model, &x, NM_LAYOUT_FROM_INJURY,
+                                  &w->err);
+    }
+    if (stage == WRITER_CANCEL || w->st != NM_OK) {
+        nm_timeseries_discard(ts);
+        return;
+    }
+    w->st = nm_timeseries_finish(ts, &w->err);
+    if (w->st == NM_OK && w->o->mat) {
+        char path[PATH_MAX + 64];
+        snprintf(path, sizeof path, "%s/results.mat", w->dir);
+        w->st = nm_run_write_results_mat(&w->s->res.rec, w->d->model, &x, path, &w->err);
+    }
+    w->output_s = elapsed_s(&w->t_sim_end);
+}
+
+static void *writer_thread(void *arg)
+{
+    writer_run(arg);
     return NULL;
+}
+
+// a writer for dir's files, its thread setting HDF5 up at once; without a thread, writer_end
+// does all the work when the results are there
+static void writer_start(results_writer *w, const char *dir)
+{
+    memset(w, 0, sizeof *w);
+    pthread_mutex_init(&w->lock, NULL);
+    pthread_cond_init(&w->go, NULL);
+    pthread_cond_init(&w->ready, NULL);
+    w->stage = WRITER_SETUP;
+    w->dir = dir;
+    snprintf(w->h5_path, sizeof w->h5_path, "%s/timeseries.h5", dir);
+    w->threaded = pthread_create(&w->thread, NULL, writer_thread, w) == 0;
+}
+
+// the main thread, before it calls HDF5 itself: wait until the writer has set HDF5 up
+static void writer_wait_setup(results_writer *w)
+{
+    pthread_mutex_lock(&w->lock);
+    while (w->threaded && !w->set_up)
+        pthread_cond_wait(&w->ready, &w->lock);
+    pthread_mutex_unlock(&w->lock);
+}
+
+// the simulation is done (at t_sim_end) and the folder exists: the writer starts on the record
+static void writer_record(results_writer *w, const run_opts *o, const nm_run_data *d,
+                          const run_state *s, const struct timespec *t_sim_end)
+{
+    w->o = o;
+    w->d = d;
+    w->s = s;
+    w->t_sim_end = *t_sim_end;
+    writer_move(w, WRITER_RECORD);
+}
+
+// the injury result is final: the writer finishes the files
+static void writer_injury(results_writer *w, const nm_injury_result *ir)
+{
+    w->ir = ir;
+    writer_move(w, WRITER_INJURY);
+}
+
+/* the writer's end: with the injury result published, wait for both files and return its
+ * status (its error in *err); before that the run has failed, and the writer is cancelled
+ * without writing anything. Once ended, a call does nothing and returns NM_OK */
+static nm_status writer_end(results_writer *w, nm_error *err)
+{
+    if (w->ended)
+        return NM_OK;
+    w->ended = 1;
+    int complete = w->stage == WRITER_INJURY; // only the main thread moves the stage
+    if (!complete)
+        writer_move(w, WRITER_CANCEL);
+    if (w->threaded)
+        pthread_join(w->thread, NULL);
+    else if (complete)
+        writer_run(w);
+    pthread_cond_destroy(&w->ready);
+    pthread_cond_destroy(&w->go);
+    pthread_mutex_destroy(&w->lock);
+    if (!complete || w->st == NM_OK)
+        return NM_OK;
+    if (err)
+        *err = w->err;
+    return w->st;
 }
 
 // report.json (last: its presence says the run is complete), the summary and --json
@@ -587,39 +727,40 @@ static nm_status write_report(const run_opts *o, const nm_run_data *d, const cha
     return st;
 }
 
-// the report, the injury assessment (into the report), then the files: timeseries.h5 and
-// results.mat (on a thread) beside report.html, report.json last; and print them
+/* the files: the writer starts on timeseries.h5 (and results.mat) as soon as the simulation is
+ * done, while this thread builds the report and assesses the injuries (into the report and,
+ * for the ligaments' crossings, the files) and writes report.html; report.json last. The
+ * writer is ended (joined) before the injury result goes */
 static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const char *dir,
-                               run_state *s, nm_error *err)
+                               run_state *s, results_writer *w, nm_error *err)
 {
+    struct timespec t_sim_end;
+    clock_gettime(CLOCK_MONOTONIC, &t_sim_end);
     nm_status st = nm_mkdir_p(dir, err);
     if (st != NM_OK)
         return st;
+    writer_record(w, o, d, s, &t_sim_end);
     cJSON *j = report_json(o, d->model_path, d->model, &s->set, &s->cr, &d->tab, &s->res, &s->tm);
     if (!j)
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory writing the report");
     nm_injury_result ir;
     memset(&ir, 0, sizeof ir);
     st = nm_run_injury_assess(&d->inj, d->model, &s->res, j, &ir, err);
-    results_job job = {o, d, dir, s, &ir, NM_OK, {0}};
-    pthread_t writer;
-    int threaded = 0;
-    if (st == NM_OK && !o->no_html)
-        threaded = pthread_create(&writer, NULL, results_thread, &job) == 0;
-    if (st == NM_OK && !threaded)
-        results_thread(&job);
+    if (st == NM_OK)
+        writer_injury(w, &ir);
     if (st == NM_OK && !o->no_html) {
         char path[PATH_MAX + 64];
         nm_html_sources hs = {j, &s->res.rec, d->model, &s->set, &s->cr};
         snprintf(path, sizeof path, "%s/report.html", dir);
         st = nm_html_write(&hs, path, err);
     }
-    if (threaded)
-        pthread_join(writer, NULL);
-    if (st == NM_OK && job.st != NM_OK) {
-        *err = job.err;
-        st = job.st;
+    nm_error werr;
+    nm_status wst = writer_end(w, &werr);
+    if (st == NM_OK && wst != NM_OK) {
+        *err = werr;
+        st = wst;
     }
+    s->tm.output = w->output_s;
     cJSON *out = cJSON_GetObjectItem(cJSON_GetObjectItem(j, "timing"), "output_s");
     if (out)
         cJSON_SetNumberValue(out, s->tm.output);
@@ -630,13 +771,16 @@ static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const ch
     return st;
 }
 
-nm_status nm_run_one(const nm_run_opts *o, const nm_run_data *d, const char *dir, nm_error *err)
+// the test o->input, its results writer w already started; w is ended on every path
+static nm_status run_test(const nm_run_opts *o, const nm_run_data *d, const char *dir,
+                          results_writer *w, nm_error *err)
 {
-    if (o->posture && strcmp(o->posture, "all") == 0) // every posture (run_muscles.c)
-        return nm_run_postures(o, d, dir, err);
     run_state s;
     memset(&s, 0, sizeof s);
     s.tm.load = d->load_s;
+    /* the HDF5 and MAT importers call HDF5, which the writer may still be setting up (whatever
+     * the input's name says: the importers look at the content; by now the writer is done) */
+    writer_wait_setup(w);
     struct timespec t0;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     nm_status st = nm_read_channels(o->input, o->map, &s.set, err);
@@ -659,9 +803,19 @@ nm_status nm_run_one(const nm_run_opts *o, const nm_run_data *d, const char *dir
         s.tm.kinematics = elapsed_s(&t0) - s.res.wall_s; // trajectories, sled frame, set-up
     }
     if (st == NM_OK)
-        st = write_outputs(o, d, dir, &s, err);
+        st = write_outputs(o, d, dir, &s, w, err);
+    writer_end(w, NULL); // a run that stopped early: cancelled, nothing written
     run_state_free(&s);
     return st;
+}
+
+nm_status nm_run_one(const nm_run_opts *o, const nm_run_data *d, const char *dir, nm_error *err)
+{
+    if (o->posture && strcmp(o->posture, "all") == 0) // every posture (run_muscles.c)
+        return nm_run_postures(o, d, dir, err);
+    results_writer w;
+    writer_start(&w, dir);
+    return run_test(o, d, dir, &w, err);
 }
 
 int nm_cmd_run(int argc, char **argv)
@@ -671,6 +825,8 @@ int nm_cmd_run(int argc, char **argv)
     int rc = nm_run_parse_args(argc, argv, 1, 1, &o, &done);
     if (done || rc != NM_EXIT_OK)
         return rc;
+    if (o.threads != 1) // the heap a run of a 300 ms, 2 kHz test touches, while the model loads
+        nm_cli_memory_prefault((size_t)12 << 20);
     char dir[PATH_MAX];
     if (o.out_dir)
         snprintf(dir, sizeof dir, "%s", o.out_dir);
@@ -678,10 +834,18 @@ int nm_cmd_run(int argc, char **argv)
         nm_run_test_name(o.input, dir, sizeof dir);
     nm_error err;
     nm_error_clear(&err);
+    /* one test: its writer sets HDF5 up beside the loading of the model (a posture sweep
+     * starts one writer per posture, in nm_run_one) */
+    int sweep = o.posture && strcmp(o.posture, "all") == 0;
+    results_writer w;
+    if (!sweep)
+        writer_start(&w, dir);
     nm_run_data d;
     nm_status st = nm_run_data_load(&o, &d, &err);
     if (st == NM_OK)
-        st = nm_run_one(&o, &d, dir, &err);
+        st = sweep ? nm_run_one(&o, &d, dir, &err) : run_test(&o, &d, dir, &w, &err);
+    else if (!sweep)
+        writer_end(&w, NULL);
     nm_run_data_free(&d);
     return st == NM_OK ? NM_EXIT_OK : nm_cli_fail(&err);
 }

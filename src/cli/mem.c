@@ -8,9 +8,16 @@
  * (one fault per 2 MiB where the kernel allows them, "madvise" mode; otherwise harmless). The
  * same as glibc's tunables glibc.malloc.hugetlb=1:glibc.malloc.top_pad=67108864 would do,
  * which cannot be set from inside the process. Only address space is reserved: pages still
- * cost memory only once touched. */
+ * cost memory only once touched.
+ *
+ * A fault costs mostly the host's backing of the page (about 0.7 ms per MiB in huge pages, 2 ms
+ * in small ones, on these virtual machines), and a single `neckmon run` touches some 12 MiB of
+ * heap: nm_cli_memory_prefault has a second thread fault the heap's first pages in while the
+ * run loads, MADV_POPULATE_WRITE (Linux 5.14), which maps them as a write would without writing
+ * anything, so it races with nothing the allocator does. */
 #define _DEFAULT_SOURCE
 #include <malloc.h>
+#include <pthread.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <sys/mman.h>
@@ -20,6 +27,8 @@
 
 #define HEAP_STEP (64u << 20)
 #define HUGE_PAGE (2u << 20)
+
+static uintptr_t heap_lo, heap_hi; /* the huge-page region of the heap's first growth */
 
 void nm_cli_memory_setup(void)
 {
@@ -34,6 +43,39 @@ void nm_cli_memory_setup(void)
     if (start == (uintptr_t)-1 || end == (uintptr_t)-1 || end <= start)
         return;
     uintptr_t a = (start + HUGE_PAGE - 1) & ~(uintptr_t)(HUGE_PAGE - 1);
-    if (end > a + HUGE_PAGE)
-        (void)madvise((void *)a, (end - a) & ~(uintptr_t)(HUGE_PAGE - 1), MADV_HUGEPAGE);
+    if (end > a + HUGE_PAGE) {
+        heap_lo = a;
+        heap_hi = a + ((end - a) & ~(uintptr_t)(HUGE_PAGE - 1));
+        (void)madvise((void *)heap_lo, heap_hi - heap_lo, MADV_HUGEPAGE);
+    }
+}
+
+#ifdef MADV_POPULATE_WRITE
+static size_t prefault_len;
+
+/* a huge page at a time: the kernel holds the address space's lock while it populates, and a
+ * thread being created (its stack mapped) waits for it */
+static void *prefault(void *arg)
+{
+    (void)arg;
+    for (size_t off = 0; off < prefault_len; off += HUGE_PAGE)
+        if (madvise((void *)(heap_lo + off), HUGE_PAGE, MADV_POPULATE_WRITE) != 0)
+            break; // EINVAL before Linux 5.14
+    return NULL;
+}
+#endif
+
+void nm_cli_memory_prefault(size_t bytes)
+{
+#ifdef MADV_POPULATE_WRITE
+    if (!heap_lo || sysconf(_SC_NPROCESSORS_ONLN) < 2) // on one processor it only delays the run
+        return;
+    size_t room = heap_hi - heap_lo;
+    prefault_len = (bytes < room ? bytes : room) & ~(size_t)(HUGE_PAGE - 1);
+    pthread_t t;
+    if (prefault_len && pthread_create(&t, NULL, prefault, NULL) == 0)
+        pthread_detach(t);
+#else
+    (void)bytes;
+#endif
 }

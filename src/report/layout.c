@@ -148,10 +148,8 @@ static void walk_bodies(walk *w, const nm_run_record *r, const nm_model *m)
     }
 }
 
-// /ligaments/{names, strain, force}, and with the injury result each ligament's first
-// crossings of its three levels and the levels themselves
-static void walk_ligaments(walk *w, const nm_run_record *r, const nm_model *m,
-                           const nm_injury_result *ir)
+// /ligaments/{names, strain, force}
+static void walk_ligaments(walk *w, const nm_run_record *r, const nm_model *m)
 {
     size_t nl = (size_t)(r->nlig > 0 ? r->nlig : 0);
     group(w, "/ligaments");
@@ -159,6 +157,13 @@ static void walk_ligaments(walk *w, const nm_run_record *r, const nm_model *m,
           sizeof m->lig[0].name, m->nlig);
     matrix(w, "/ligaments/strain", r->strain, r->n, nl, "1");
     matrix(w, "/ligaments/force", r->force, r->n, nl, "N");
+}
+
+// with the injury result, each ligament's first crossings of its three levels and the levels
+// themselves (in /ligaments)
+static void walk_crossings(walk *w, const nm_run_record *r, const nm_injury_result *ir)
+{
+    size_t nl = (size_t)(r->nlig > 0 ? r->nlig : 0);
     if (!ir)
         return;
     matrix(w, "/ligaments/crossings", crossing_table(w, ir, 0), nl, NM_INJ_NLEVELS, "s");
@@ -280,26 +285,38 @@ static void walk_criteria(walk *w, const nm_criteria_result *c)
 
 /* ================================================================ the file */
 
-nm_status nm_layout_walk(const nm_run_record *r, const nm_model *m, const nm_run_extras *x,
-                         const nm_layout_sink *sink, nm_error *err)
+nm_status nm_layout_walk_part(const nm_run_record *r, const nm_model *m, const nm_run_extras *x,
+                              const nm_layout_sink *sink, nm_layout_part part, nm_error *err)
 {
     const nm_run_extras none = {NULL, NULL, NULL};
     if (!x)
         x = &none;
-    if (x->injury && x->injury->nlig != r->nlig)
+    int head = part != NM_LAYOUT_FROM_INJURY, rest = part != NM_LAYOUT_BEFORE_INJURY;
+    if (rest && x->injury && x->injury->nlig != r->nlig)
         return nm_error_set(err, NM_ERR_USAGE, NULL, 0, NULL, "an injury result of %d ligaments "
                             "for a record of %d", x->injury->nlig, r->nlig);
     walk w = {sink, NM_OK, nm_calloc(scratch_size(r, x), sizeof(double))};
     if (!w.buf)
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
-    text(&w, "/", "neckmon_format", FORMAT_TAG);
-    matrix(&w, "/time", r->t, r->n, 0, "s");
-    walk_bodies(&w, r, m);
-    walk_ligaments(&w, r, m, x->injury);
-    walk_joints(&w, r, m);
-    walk_muscles(&w, r, m);
-    walk_inputs(&w, x->set);
-    walk_criteria(&w, x->criteria);
+    if (head) {
+        text(&w, "/", "neckmon_format", FORMAT_TAG);
+        matrix(&w, "/time", r->t, r->n, 0, "s");
+        walk_bodies(&w, r, m);
+        walk_ligaments(&w, r, m);
+    }
+    if (rest) {
+        walk_crossings(&w, r, x->injury);
+        walk_joints(&w, r, m);
+        walk_muscles(&w, r, m);
+        walk_inputs(&w, x->set);
+        walk_criteria(&w, x->criteria);
+    }
     free(w.buf);
     return w.st;
+}
+
+nm_status nm_layout_walk(const nm_run_record *r, const nm_model *m, const nm_run_extras *x,
+                         const nm_layout_sink *sink, nm_error *err)
+{
+    return nm_layout_walk_part(r, m, x, sink, NM_LAYOUT_ALL, err);
 }

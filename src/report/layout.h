@@ -30,4 +30,31 @@ typedef struct {
 nm_status nm_layout_walk(const nm_run_record *r, const nm_model *m, const nm_run_extras *x,
                          const nm_layout_sink *sink, nm_error *err);
 
+/* The walk in two parts, so that a writer can begin on the record while the injury assessment
+ * is still running: NM_LAYOUT_BEFORE_INJURY is everything before x->injury is first needed
+ * (the file's attribute, /time, /bodies, /ligaments/{names,strain,force}), and
+ * NM_LAYOUT_FROM_INJURY the rest (the crossings, /joints, /muscles, /input, /criteria). The
+ * two in turn make the same calls, in the same order, as the whole walk. */
+typedef enum { NM_LAYOUT_ALL, NM_LAYOUT_BEFORE_INJURY, NM_LAYOUT_FROM_INJURY } nm_layout_part;
+
+nm_status nm_layout_walk_part(const nm_run_record *r, const nm_model *m, const nm_run_extras *x,
+                              const nm_layout_sink *sink, nm_layout_part part, nm_error *err);
+
+/* ---- timeseries.h5 in stages (write_h5.c), for a writer that sets HDF5 up before the
+ * results exist. The file is built in memory from the first nm_timeseries_add (under a
+ * temporary name, whose folder must exist by then) and written out whole, atomically, by
+ * nm_timeseries_finish; HDF5 is not thread-safe, so one thread makes all four calls (and no
+ * other thread calls HDF5 or matio meanwhile). */
+typedef struct nm_timeseries_file nm_timeseries_file;
+
+/* HDF5 set up (its library initialised) for a file at path; nothing is written to disk yet */
+nm_status nm_timeseries_begin(const char *path, nm_timeseries_file **f, nm_error *err);
+/* one part of a run's content into the file (nm_layout_walk_part) */
+nm_status nm_timeseries_add(nm_timeseries_file *f, const nm_run_record *r, const nm_model *m,
+                            const nm_run_extras *x, nm_layout_part part, nm_error *err);
+/* the file onto its path (temporary name, fsync, rename); frees f, also on failure */
+nm_status nm_timeseries_finish(nm_timeseries_file *f, nm_error *err);
+/* close the file without writing it and free f (NULL: nothing) */
+void nm_timeseries_discard(nm_timeseries_file *f);
+
 #endif

@@ -1,8 +1,10 @@
 /* timeseries.h5: the HDF5 sink of the result layout (layout.h).
  *
- * The file is made with the HDF5 C library (high-level H5LT calls for the numbers) under a
- * temporary name beside the target and renamed onto it when complete; HDF5's own error printing
- * is switched off and its failures become nm_error values naming the file and the dataset. */
+ * The file is made with the HDF5 C library (high-level H5LT calls for the numbers) in memory,
+ * by the core driver, and written once at close under a temporary name beside the target, then
+ * synced and renamed onto it. The stages (layout.h) let a run set HDF5 up while it still loads
+ * and write the record before the injury assessment is done. HDF5's own error printing is
+ * switched off and its failures become nm_error values naming the file and the dataset. */
 #include <hdf5.h>
 #include <hdf5_hl.h>
 #include <stdio.h>
@@ -16,6 +18,8 @@ typedef struct {
     hid_t file;
     const char *path;
     nm_error *err;
+    hid_t gcpl, dcpl; /* groups' and datasets' creation properties: no time stamps, so that a
+                         run's file is the same byte for byte whenever it is made */
 } h5_out;
 
 // an error naming the dataset, with HDF5's innermost message
@@ -38,7 +42,7 @@ static nm_status h5_fail(h5_out *o, const char *where)
 static nm_status h5_group(void *ctx, const char *path)
 {
     h5_out *o = ctx;
-    hid_t g = H5Gcreate2(o->file, path, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t g = H5Gcreate2(o->file, path, H5P_DEFAULT, o->gcpl, H5P_DEFAULT);
     if (g < 0)
         return h5_fail(o, path);
     H5Gclose(g);
@@ -71,7 +75,7 @@ static nm_status h5_matrix(void *ctx, const char *path, const double *data, size
     hid_t sp = H5Screate_simple(cols ? 2 : 1, dims, NULL), ds = -1;
     nm_status st = NM_OK;
     if (sp < 0 ||
-        (ds = H5Dcreate2(o->file, path, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT,
+        (ds = H5Dcreate2(o->file, path, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, o->dcpl,
                          H5P_DEFAULT)) < 0 ||
         H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0 ||
         attr_text(ds, "unit", unit) < 0)
@@ -99,7 +103,7 @@ static nm_status h5_strings(void *ctx, const char *path, const char *base, size_
     hid_t ds = -1;
     nm_status st = NM_OK;
     if (t < 0 || H5Tset_size(t, len) < 0 || H5Tset_strpad(t, H5T_STR_NULLTERM) < 0 || sp < 0 ||
-        (ds = H5Dcreate2(o->file, path, t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT)) < 0 ||
+        (ds = H5Dcreate2(o->file, path, t, sp, H5P_DEFAULT, o->dcpl, H5P_DEFAULT)) < 0 ||
         (n && H5Dwrite(ds, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) < 0))
         st = h5_fail(o, path);
     if (st == NM_OK && attr_text(ds, "unit", unit) < 0)
@@ -132,35 +136,112 @@ static nm_status h5_attr_int(void *ctx, const char *path, const char *key, int v
     return H5LTset_attribute_int(o->file, path, key, &value, 1) < 0 ? h5_fail(o, path) : NM_OK;
 }
 
+/* ================================================================ the file in stages */
+
+struct nm_timeseries_file {
+    hid_t file;      /* -1 until the first part is added */
+    char path[1200]; /* the target */
+    char tmp[1200];  /* the file HDF5 writes at close, renamed onto path when complete */
+};
+
+nm_status nm_timeseries_begin(const char *path, nm_timeseries_file **out, nm_error *err)
+{
+    *out = NULL;
+    nm_timeseries_file *f = nm_calloc(1, sizeof *f);
+    if (!f)
+        return nm_error_set(err, NM_ERR_NOMEM, path, 0, NULL, "out of memory");
+    snprintf(f->path, sizeof f->path, "%s", path);
+    nm_atomic_tmp_name(path, f->tmp, sizeof f->tmp);
+    f->file = -1;
+    // the library initialised (its first call does it); its own error printing off
+    if (H5open() < 0 || H5Eset_auto2(H5E_DEFAULT, NULL, NULL) < 0) {
+        h5_out o = {-1, f->path, err, H5P_DEFAULT, H5P_DEFAULT};
+        free(f);
+        return h5_fail(&o, NULL);
+    }
+    *out = f;
+    return NM_OK;
+}
+
+/* the file under its temporary name, built in memory by the core driver (one allocation of
+ * 4 MiB steps: a 300 ms, 2 kHz test's 2.7 MB in one) and written out once at close: some
+ * hundred datasets and attributes without a write each */
+static nm_status create_file(nm_timeseries_file *f, nm_error *err)
+{
+    h5_out o = {-1, f->path, err, H5P_DEFAULT, H5P_DEFAULT};
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    if (fapl >= 0 && H5Pset_fapl_core(fapl, (size_t)4 << 20, 1) >= 0)
+        f->file = H5Fcreate(f->tmp, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+    if (fapl >= 0)
+        H5Pclose(fapl);
+    return f->file < 0 ? h5_fail(&o, NULL) : NM_OK;
+}
+
+nm_status nm_timeseries_add(nm_timeseries_file *f, const nm_run_record *r, const nm_model *m,
+                            const nm_run_extras *x, nm_layout_part part, nm_error *err)
+{
+    if (r->n == 0)
+        return nm_error_set(err, NM_ERR_USAGE, f->path, 0, NULL, "no samples to write");
+    if (f->file < 0) {
+        nm_status st = create_file(f, err);
+        if (st != NM_OK)
+            return st;
+    }
+    h5_out o = {f->file, f->path, err, H5Pcreate(H5P_GROUP_CREATE), H5Pcreate(H5P_DATASET_CREATE)};
+    if (o.gcpl < 0 || o.dcpl < 0 || H5Pset_obj_track_times(o.gcpl, 0) < 0 ||
+        H5Pset_obj_track_times(o.dcpl, 0) < 0) {
+        nm_status st = h5_fail(&o, NULL);
+        H5Pclose(o.gcpl);
+        H5Pclose(o.dcpl);
+        return st;
+    }
+    const nm_layout_sink sink = {&o, h5_group, h5_matrix, h5_strings, h5_attr_text,
+                                 h5_attr_double, h5_attr_int};
+    nm_status st = nm_layout_walk_part(r, m, x, &sink, part, err);
+    H5Pclose(o.gcpl);
+    H5Pclose(o.dcpl);
+    return st;
+}
+
+nm_status nm_timeseries_finish(nm_timeseries_file *f, nm_error *err)
+{
+    h5_out o = {f->file, f->path, err, H5P_DEFAULT, H5P_DEFAULT};
+    nm_status st = NM_OK;
+    if (f->file < 0)
+        st = nm_error_set(err, NM_ERR_USAGE, f->path, 0, NULL, "nothing was added to the file");
+    else if (H5Fclose(f->file) < 0) // the core driver writes the file here
+        st = h5_fail(&o, NULL);
+    if (st == NM_OK)
+        st = nm_atomic_rename(f->tmp, f->path, err); // synced, then renamed onto the target
+    else if (f->file >= 0)
+        unlink(f->tmp);
+    free(f);
+    return st;
+}
+
+void nm_timeseries_discard(nm_timeseries_file *f)
+{
+    if (!f)
+        return;
+    if (f->file >= 0) {
+        H5Fclose(f->file);
+        unlink(f->tmp);
+    }
+    free(f);
+}
+
 nm_status nm_run_write_timeseries(const nm_run_record *r, const nm_model *m,
                                   const nm_run_extras *x, const char *path, nm_error *err)
 {
     if (r->n == 0)
         return nm_error_set(err, NM_ERR_USAGE, path, 0, NULL, "no samples to write");
-    char tmp[1200];
-    nm_atomic_tmp_name(path, tmp, sizeof tmp);
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-    /* the file is built in memory and written out once at close (the core driver with a
-     * backing store): some hundred datasets and attributes without a write each */
-    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
-    if (fapl < 0 || H5Pset_fapl_core(fapl, (size_t)1 << 20, 1) < 0) {
-        h5_out e = {-1, path, err};
-        if (fapl >= 0)
-            H5Pclose(fapl);
-        return h5_fail(&e, NULL);
-    }
-    h5_out o = {H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, fapl), path, err};
-    H5Pclose(fapl);
-    if (o.file < 0)
-        return h5_fail(&o, NULL);
-    const nm_layout_sink sink = {&o, h5_group, h5_matrix, h5_strings, h5_attr_text,
-                                 h5_attr_double, h5_attr_int};
-    nm_status st = nm_layout_walk(r, m, x, &sink, err);
-    if (H5Fclose(o.file) < 0 && st == NM_OK)
-        st = h5_fail(&o, NULL);
-    if (st != NM_OK) {
-        unlink(tmp);
+    nm_timeseries_file *f;
+    nm_status st = nm_timeseries_begin(path, &f, err);
+    if (st != NM_OK)
+        return st;
+    if ((st = nm_timeseries_add(f, r, m, x, NM_LAYOUT_ALL, err)) != NM_OK) {
+        nm_timeseries_discard(f);
         return st;
     }
-    return nm_atomic_rename(tmp, path, err);
+    return nm_timeseries_finish(f, err);
 }

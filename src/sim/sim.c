@@ -16,6 +16,7 @@
 #include "neckmon/sim.h"
 #include "sim/linsol.h"
 #include "sim/nvec.h"
+#include "sim/outq.h"
 
 #define NS 13 /* states of one free body: r q v w */
 
@@ -230,32 +231,33 @@ static void unpack(nm_sim *s, const double *y)
     }
 }
 
-// prescribed bodies at t, external loads, then every element's force
-static nm_status evaluate(nm_sim *s, double t, nm_error *err)
+/* the element loads at time t into d, for the free bodies' states in it: the prescribed
+ * bodies' states, the external loads, the frame's acceleration and the activations first (d is
+ * the sim's own, or an output queue's copy: src/sim/outq.h) */
+static nm_status evaluate_in(const nm_sim *s, nm_dyn *d, double t, nm_error *err)
 {
-    s->evaluated = 0;
     for (int b = 0; b < NM_NBODY; b++) {
         if (s->motion[b].fn) {
-            nm_status st = s->motion[b].fn(s->motion[b].ctx, t, &s->dyn.bs[b]);
+            nm_status st = s->motion[b].fn(s->motion[b].ctx, t, &d->bs[b]);
             if (st != NM_OK)
                 return nm_error_set(err, st, NULL, 0, s->m->body[b].name,
                                     "prescribed motion not available at t = %.6g s", t);
         }
     }
     for (int b = 0; b < NM_NBODY; b++) {
-        memset(s->dyn.ext_F[b], 0, sizeof s->dyn.ext_F[b]);
-        memset(s->dyn.ext_T[b], 0, sizeof s->dyn.ext_T[b]);
+        memset(d->ext_F[b], 0, sizeof d->ext_F[b]);
+        memset(d->ext_T[b], 0, sizeof d->ext_T[b]);
     }
     for (int b = 0; b < NM_NBODY; b++)
         if (s->load[b]) {
             double f[3], tq[3];
-            nm_status st = s->load[b](s->load_ctx[b], t, &s->dyn, f, tq);
+            nm_status st = s->load[b](s->load_ctx[b], t, d, f, tq);
             if (st != NM_OK)
                 return nm_error_set(err, st, NULL, 0, s->m->body[b].name,
                                     "external load not available at t = %.6g s", t);
             for (int k = 0; k < 3; k++) {
-                s->dyn.ext_F[b][k] += f[k];
-                s->dyn.ext_T[b][k] += tq[k];
+                d->ext_F[b][k] += f[k];
+                d->ext_T[b][k] += tq[k];
             }
         }
     if (s->frame) {
@@ -267,15 +269,29 @@ static nm_status evaluate(nm_sim *s, double t, nm_error *err)
         for (int i = 0; i < s->nfree; i++) {
             int b = s->free_body[i];
             for (int k = 0; k < 3; k++)
-                s->dyn.ext_F[b][k] -= s->m->body[b].mass * a[k];
+                d->ext_F[b][k] -= s->m->body[b].mass * a[k];
         }
     }
     if (s->act)
-        nm_activation_eval(s->act, t, s->dyn.mus_act);
-    nm_dyn_forces(&s->dyn);
-    s->evaluated = 1;
-    s->t_evaluated = t;
+        nm_activation_eval(s->act, t, d->mus_act);
+    nm_dyn_forces(d);
     return NM_OK;
+}
+
+static nm_status evaluate(nm_sim *s, double t, nm_error *err)
+{
+    s->evaluated = 0;
+    nm_status st = evaluate_in(s, &s->dyn, t, err);
+    if (st == NM_OK) {
+        s->evaluated = 1;
+        s->t_evaluated = t;
+    }
+    return st;
+}
+
+static nm_status outq_evaluate(const void *sim, nm_dyn *d, double t, nm_error *err)
+{
+    return evaluate_in(sim, d, t, err);
 }
 
 // the time derivative of every free body's state from the evaluated forces
@@ -795,11 +811,10 @@ static void normalise_quaternions(nm_sim *s)
     }
 }
 
-nm_status nm_sim_run(nm_sim *s, const double *t_out, size_t n, nm_output_fn out, void *ctx,
-                     nm_error *err)
+// the integration from s->t through every output time, each output to q or, without one, to out
+static nm_status run_outputs(nm_sim *s, const double *t_out, size_t n, nm_output_fn out,
+                             void *ctx, nm_outq *q, nm_error *err)
 {
-    if (!s->cvode)
-        return nm_error_set(err, NM_ERR_USAGE, NULL, 0, NULL, "nm_sim_reset first");
     for (size_t k = 0; k < n; k++) {
         double tk = t_out[k];
         if (tk < s->t - 1e-12)
@@ -830,13 +845,48 @@ nm_status nm_sim_run(nm_sim *s, const double *t_out, size_t n, nm_output_fn out,
         }
         unpack(s, N_VGetArrayPointer(s->y));
         normalise_quaternions(s);
-        nm_status st = evaluate(s, s->t, err);
-        if (st != NM_OK)
+        nm_status st;
+        if (q) { // the queue's thread evaluates it and calls out (its error comes at the finish)
+            if (nm_outq_push(q, k, s->t, &s->dyn) != NM_OK)
+                return NM_OK;
+            continue;
+        }
+        if ((st = evaluate(s, s->t, err)) != NM_OK)
             return st;
         if (out && (st = out(ctx, k, s->t, &s->dyn)) != NM_OK)
             return st;
     }
     return NM_OK;
+}
+
+nm_status nm_sim_run(nm_sim *s, const double *t_out, size_t n, nm_output_fn out, void *ctx,
+                     nm_error *err)
+{
+    if (!s->cvode)
+        return nm_error_set(err, NM_ERR_USAGE, NULL, 0, NULL, "nm_sim_reset first");
+    nm_outq *q = NULL;
+    if (s->opt.output_thread && out && n > 1) {
+        nm_status st = nm_outq_start(&q, &s->dyn, outq_evaluate, s, out, ctx, err);
+        if (st != NM_OK)
+            return st;
+    }
+    if (!q)
+        return run_outputs(s, t_out, n, out, ctx, NULL, err);
+    /* the queue's thread may write the callback's error while this one integrates: the run's
+     * own error is kept apart until the thread is joined */
+    nm_error rerr;
+    nm_error_clear(&rerr);
+    nm_status st = run_outputs(s, t_out, n, out, ctx, q, &rerr);
+    nm_status qst = nm_outq_finish(q, err); // every output handed over, or the first failure
+    if (qst != NM_OK)
+        return qst;
+    if (st != NM_OK) {
+        if (err)
+            *err = rerr;
+        return st;
+    }
+    // the last output's element state in the sim's own nm_dyn too, as without a queue
+    return evaluate(s, s->t, err);
 }
 
 const nm_dyn *nm_sim_dyn(const nm_sim *s)

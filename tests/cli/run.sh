@@ -127,6 +127,26 @@ grep -q '^neckmon run: mode t1-neckload,' "$tmp/out" || fail "t1-neckload summar
 grep -q 'head: not simulated' "$tmp/out" || fail "t1-neckload summary: $(cat "$tmp/out")"
 check_report "$tmp/n/report.json" 301 t1-neckload neckload.csv
 
+# ---------------------------------------------------------------- --threads: the same numbers
+# the outputs evaluated on a second thread beside the integration (--threads 2) or on the
+# integrating one (--threads 1): timeseries.h5 the same byte for byte, with ligaments rupturing
+# mid-run (progressive) and with active muscles, and in t1-neckload
+for args in "--rupture progressive" "--muscles active"; do
+    expect_rc 0 "$bin" run "$input" -o "$tmp/th1" --no-html --threads 1 $args
+    expect_rc 0 "$bin" run "$input" -o "$tmp/th2" --no-html --threads 2 $args
+    cmp -s "$tmp/th1/timeseries.h5" "$tmp/th2/timeseries.h5" ||
+        fail "--threads 1 and 2 differ ($args)"
+done
+expect_rc 0 "$bin" run "$input" -o "$tmp/th1" --no-html --rupture progressive
+grep -q '"verdict":[[:space:]]*"ruptured"' "$tmp/th1/report.json" ||
+    fail "--rupture progressive: no ligament ruptured, the comparison above did not cover it"
+expect_rc 0 "$bin" run "$tmp/neckload.csv" --mode t1-neckload -o "$tmp/thn1" --threads 1
+expect_rc 0 "$bin" run "$tmp/neckload.csv" --mode t1-neckload -o "$tmp/thn2" --threads 2
+cmp -s "$tmp/thn1/timeseries.h5" "$tmp/thn2/timeseries.h5" ||
+    fail "--threads 1 and 2 differ in t1-neckload"
+expect_rc 2 "$bin" run "$input" --threads 3 -o "$tmp/x"
+grep -q "threads is 1 or 2" "$tmp/err" || fail "--threads 3: message $(cat "$tmp/err")"
+
 # ---------------------------------------------------------------- --mat: results.mat
 # a MATLAB 7.3 file (its header) beside timeseries.h5, both holding the criteria's histories and
 # the ligaments' crossings (HDF5 keeps link names as text), atomic, absent without --mat; the

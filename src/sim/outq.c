@@ -1,0 +1,203 @@
+/* neckmon sim: the outputs' evaluation on a second thread (outq.h).
+ *
+ * A ring of SLOTS slots between the integrating thread (the producer: head) and the queue's
+ * thread (the consumer: tail); both counters only grow, a slot is head % SLOTS. Outputs come
+ * every 0.1-1 ms of the integration and take some 10 us each to evaluate, so the consumer is
+ * mostly waiting: it spins for a while (a wake-up through the kernel costs the producer a
+ * system call per output) and then sleeps on a condition variable, which the producer signals
+ * only when the consumer has said it sleeps. The handshake is sequentially consistent: the
+ * consumer announces its sleep and then looks at head once more, the producer publishes head
+ * and then looks at the announcement, so one of the two always sees the other. */
+#include <pthread.h>
+#include <sched.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sim/outq.h"
+
+#define SLOTS 64
+#define SPINS 20000 /* polls before the consumer sleeps: some 100-200 us */
+
+typedef struct {
+    size_t k;
+    double t;
+    nm_body_state bs[NM_NBODY];
+} slot;
+
+struct nm_outq {
+    nm_dyn dyn;               /* the consumer's own */
+    nm_outq_eval_fn eval;
+    const void *sim;
+    nm_output_fn out;
+    void *ctx;
+    size_t nlig;
+    slot ring[SLOTS];
+    unsigned char *rupt;      /* SLOTS x nlig: each slot's latched ruptures */
+    _Alignas(64) atomic_size_t head; /* written by the producer */
+    _Alignas(64) atomic_size_t tail; /* written by the consumer */
+    _Alignas(64) atomic_int sleeping; /* the consumer waits on `wake` */
+    atomic_int done;          /* the producer has pushed its last output */
+    atomic_int status;        /* the consumer's first error (nm_status), NM_OK until then */
+    nm_error err;             /* an evaluation's error message, read after the join */
+    int eval_failed;          /* the error is the evaluation's (the callback reports its own) */
+    pthread_mutex_t lock;
+    pthread_cond_t wake;
+    pthread_t thread;
+};
+
+static void cpu_relax(void)
+{
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#elif defined(__aarch64__)
+    __asm__ __volatile__("yield");
+#endif
+}
+
+// the consumer: the next slot to handle, or 0 when the producer is done and the ring empty
+static int wait_for_slot(nm_outq *q, size_t tail)
+{
+    for (int spin = 0;; spin++) {
+        if (atomic_load_explicit(&q->head, memory_order_acquire) != tail)
+            return 1;
+        if (atomic_load_explicit(&q->done, memory_order_acquire))
+            return atomic_load(&q->head) != tail;
+        if (spin < SPINS) {
+            cpu_relax();
+            continue;
+        }
+        pthread_mutex_lock(&q->lock);
+        atomic_store(&q->sleeping, 1);
+        while (atomic_load(&q->head) == tail && !atomic_load(&q->done))
+            pthread_cond_wait(&q->wake, &q->lock);
+        atomic_store(&q->sleeping, 0);
+        pthread_mutex_unlock(&q->lock);
+        spin = 0;
+    }
+}
+
+static void *consumer(void *arg)
+{
+    nm_outq *q = arg;
+    size_t tail = 0;
+    while (wait_for_slot(q, tail)) {
+        const slot *s = &q->ring[tail % SLOTS];
+        if (atomic_load_explicit(&q->status, memory_order_relaxed) == NM_OK) {
+            memcpy(q->dyn.bs, s->bs, sizeof q->dyn.bs);
+            if (q->nlig)
+                memcpy(q->dyn.lig_ruptured, q->rupt + (tail % SLOTS) * q->nlig, q->nlig);
+            nm_status st = q->eval(q->sim, &q->dyn, s->t, &q->err);
+            q->eval_failed = st != NM_OK;
+            if (st == NM_OK && q->out)
+                st = q->out(q->ctx, s->k, s->t, &q->dyn);
+            if (st != NM_OK)
+                atomic_store(&q->status, (int)st);
+        }
+        atomic_store_explicit(&q->tail, ++tail, memory_order_release);
+    }
+    return NULL;
+}
+
+// the producer: the consumer woken if it sleeps
+static void wake(nm_outq *q)
+{
+    if (atomic_load(&q->sleeping)) {
+        pthread_mutex_lock(&q->lock);
+        pthread_cond_signal(&q->wake);
+        pthread_mutex_unlock(&q->lock);
+    }
+}
+
+static void outq_free(nm_outq *q)
+{
+    nm_dyn_free(&q->dyn);
+    free(q->rupt);
+    free(q);
+}
+
+nm_status nm_outq_start(nm_outq **out_q, const nm_dyn *proto, nm_outq_eval_fn eval,
+                        const void *sim, nm_output_fn out, void *ctx, nm_error *err)
+{
+    *out_q = NULL;
+    const nm_model *m = proto->m;
+    nm_outq *q = nm_calloc(1, sizeof *q);
+    if (!q)
+        return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
+    nm_status st = nm_dyn_init(&q->dyn, m, &proto->opt, err);
+    if (st != NM_OK) {
+        free(q);
+        return st;
+    }
+    q->nlig = m->nlig > 0 ? (size_t)m->nlig : 0;
+    q->rupt = nm_calloc(SLOTS * (q->nlig ? q->nlig : 1), 1);
+    if (!q->rupt) {
+        outq_free(q);
+        return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
+    }
+    // what the run set on its nm_dyn beyond the model and options (dyn.h)
+    nm_dyn *d = &q->dyn;
+    size_t nmus = m->nmus > 0 ? (size_t)m->nmus : 0;
+    memcpy(d->lig_active, proto->lig_active, q->nlig);
+    memcpy(d->joint_active, proto->joint_active, sizeof d->joint_active);
+    memcpy(d->joint_preload, proto->joint_preload, sizeof d->joint_preload);
+    memcpy(d->mus_active, proto->mus_active, nmus);
+    memcpy(d->mus_act, proto->mus_act, nmus * sizeof *d->mus_act);
+    memcpy(d->bs, proto->bs, sizeof d->bs);
+    q->eval = eval;
+    q->sim = sim;
+    q->out = out;
+    q->ctx = ctx;
+    atomic_init(&q->head, 0);
+    atomic_init(&q->tail, 0);
+    atomic_init(&q->sleeping, 0);
+    atomic_init(&q->done, 0);
+    atomic_init(&q->status, NM_OK);
+    nm_error_clear(&q->err);
+    pthread_mutex_init(&q->lock, NULL);
+    pthread_cond_init(&q->wake, NULL);
+    if (pthread_create(&q->thread, NULL, consumer, q) != 0) {
+        pthread_cond_destroy(&q->wake);
+        pthread_mutex_destroy(&q->lock);
+        outq_free(q);
+        return NM_OK; // no thread: the caller evaluates its outputs itself
+    }
+    *out_q = q;
+    return NM_OK;
+}
+
+nm_status nm_outq_push(nm_outq *q, size_t k, double t, const nm_dyn *d)
+{
+    size_t head = atomic_load_explicit(&q->head, memory_order_relaxed);
+    while (head - atomic_load_explicit(&q->tail, memory_order_acquire) >= SLOTS) {
+        wake(q);     // full: the consumer is behind (or asleep with work, which cannot last)
+        sched_yield();
+    }
+    slot *s = &q->ring[head % SLOTS];
+    s->k = k;
+    s->t = t;
+    memcpy(s->bs, d->bs, sizeof s->bs);
+    if (q->nlig)
+        memcpy(q->rupt + (head % SLOTS) * q->nlig, d->lig_ruptured, q->nlig);
+    atomic_store(&q->head, head + 1); // sequentially consistent: before the look at `sleeping`
+    wake(q);
+    return (nm_status)atomic_load_explicit(&q->status, memory_order_relaxed);
+}
+
+nm_status nm_outq_finish(nm_outq *q, nm_error *err)
+{
+    if (!q)
+        return NM_OK;
+    atomic_store(&q->done, 1);
+    pthread_mutex_lock(&q->lock);
+    pthread_cond_signal(&q->wake);
+    pthread_mutex_unlock(&q->lock);
+    pthread_join(q->thread, NULL);
+    nm_status st = (nm_status)atomic_load(&q->status);
+    if (st != NM_OK && q->eval_failed && err)
+        *err = q->err;
+    pthread_cond_destroy(&q->wake);
+    pthread_mutex_destroy(&q->lock);
+    outq_free(q);
+    return st;
+}
