@@ -38,6 +38,11 @@ assert len(r["model"]["sha256"]) == 64
 st = r["solver"]["stats"]
 assert all(st[k] > 0 for k in ("steps", "rhs_evals", "jac_evals", "lin_setups")), st
 assert r["simulation"]["samples"] == int(sys.argv[2]), r["simulation"]["samples"]
+tm = r["timing"] # every stage's wall time, output_s put in after the text was printed
+for k in ("load_model_tables_s", "import_s", "filter_criteria_s", "kinematics_s", "simulation_s",
+          "output_s"):
+    assert isinstance(tm[k], (int, float)) and 0 <= tm[k] < 60, (k, tm)
+assert tm["simulation_s"] > 0 and tm["output_s"] > 0, tm
 h = r["head"]
 for k in ("peak_flexion_deg", "t_peak_flexion_s", "peak_extension_deg", "t_peak_extension_s"):
     if mode == "t1-neckload": # no head body: no head peaks
