@@ -41,13 +41,13 @@ nm_status nm_layout_walk_part(const nm_run_record *r, const nm_model *m, const n
                               const nm_layout_sink *sink, nm_layout_part part, nm_error *err);
 
 /* ---- timeseries.h5 in stages (write_h5.c), for a writer that sets HDF5 up before the
- * results exist. The file is built in memory from the first nm_timeseries_add (under a
- * temporary name, whose folder must exist by then) and written out whole, atomically, by
- * nm_timeseries_finish; HDF5 is not thread-safe, so one thread makes all four calls (and no
- * other thread calls HDF5 or matio meanwhile). */
+ * results exist. The file is built in memory and written out whole, atomically, by
+ * nm_timeseries_finish (its folder must exist by then); HDF5 is not thread-safe, so one thread
+ * makes all four calls (and no other thread calls HDF5 or matio meanwhile). */
 typedef struct nm_timeseries_file nm_timeseries_file;
 
-/* HDF5 set up (its library initialised) for a file at path; nothing is written to disk yet */
+/* HDF5 set up (its library initialised on first use) and an empty file for path in memory;
+ * nothing is written to disk */
 nm_status nm_timeseries_begin(const char *path, nm_timeseries_file **f, nm_error *err);
 /* one part of a run's content into the file (nm_layout_walk_part) */
 nm_status nm_timeseries_add(nm_timeseries_file *f, const nm_run_record *r, const nm_model *m,

@@ -1,7 +1,7 @@
 /* timeseries.h5: the HDF5 sink of the result layout (layout.h).
  *
  * The file is made with the HDF5 C library (high-level H5LT calls for the numbers) in memory,
- * by the core driver, and written once at close under a temporary name beside the target, then
+ * by the core driver, and its image written once under a temporary name beside the target,
  * synced and renamed onto it. The stages (layout.h) let a run set HDF5 up while it still loads
  * and write the record before the injury assessment is done. HDF5's own error printing is
  * switched off and its failures become nm_error values naming the file and the dataset. */
@@ -139,11 +139,15 @@ static nm_status h5_attr_int(void *ctx, const char *path, const char *key, int v
 /* ================================================================ the file in stages */
 
 struct nm_timeseries_file {
-    hid_t file;      /* -1 until the first part is added */
+    hid_t file;
     char path[1200]; /* the target */
-    char tmp[1200];  /* the file HDF5 writes at close, renamed onto path when complete */
+    char tmp[1200];  /* the in-memory file's name: the temporary one, which does not exist yet
+                        (the core driver would read an existing file in) */
 };
 
+/* HDF5 initialised and the file made in memory by the core driver, without a backing store
+ * (one allocation of 4 MiB steps: a 300 ms, 2 kHz test's 2.7 MB in one), some hundred datasets
+ * and attributes without a write each; nm_timeseries_finish writes its image out */
 nm_status nm_timeseries_begin(const char *path, nm_timeseries_file **out, nm_error *err)
 {
     *out = NULL;
@@ -152,29 +156,21 @@ nm_status nm_timeseries_begin(const char *path, nm_timeseries_file **out, nm_err
         return nm_error_set(err, NM_ERR_NOMEM, path, 0, NULL, "out of memory");
     snprintf(f->path, sizeof f->path, "%s", path);
     nm_atomic_tmp_name(path, f->tmp, sizeof f->tmp);
-    f->file = -1;
-    // the library initialised (its first call does it); its own error printing off
-    if (H5open() < 0 || H5Eset_auto2(H5E_DEFAULT, NULL, NULL) < 0) {
-        h5_out o = {-1, f->path, err, H5P_DEFAULT, H5P_DEFAULT};
-        free(f);
-        return h5_fail(&o, NULL);
-    }
-    *out = f;
-    return NM_OK;
-}
-
-/* the file under its temporary name, built in memory by the core driver (one allocation of
- * 4 MiB steps: a 300 ms, 2 kHz test's 2.7 MB in one) and written out once at close: some
- * hundred datasets and attributes without a write each */
-static nm_status create_file(nm_timeseries_file *f, nm_error *err)
-{
     h5_out o = {-1, f->path, err, H5P_DEFAULT, H5P_DEFAULT};
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL); // the first HDF5 call initialises the library
     hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
-    if (fapl >= 0 && H5Pset_fapl_core(fapl, (size_t)4 << 20, 1) >= 0)
+    f->file = -1;
+    if (fapl >= 0 && H5Pset_fapl_core(fapl, (size_t)4 << 20, 0) >= 0)
         f->file = H5Fcreate(f->tmp, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
     if (fapl >= 0)
         H5Pclose(fapl);
-    return f->file < 0 ? h5_fail(&o, NULL) : NM_OK;
+    if (f->file < 0) {
+        nm_status st = h5_fail(&o, NULL);
+        free(f);
+        return st;
+    }
+    *out = f;
+    return NM_OK;
 }
 
 nm_status nm_timeseries_add(nm_timeseries_file *f, const nm_run_record *r, const nm_model *m,
@@ -182,11 +178,6 @@ nm_status nm_timeseries_add(nm_timeseries_file *f, const nm_run_record *r, const
 {
     if (r->n == 0)
         return nm_error_set(err, NM_ERR_USAGE, f->path, 0, NULL, "no samples to write");
-    if (f->file < 0) {
-        nm_status st = create_file(f, err);
-        if (st != NM_OK)
-            return st;
-    }
     h5_out o = {f->file, f->path, err, H5Pcreate(H5P_GROUP_CREATE), H5Pcreate(H5P_DATASET_CREATE)};
     if (o.gcpl < 0 || o.dcpl < 0 || H5Pset_obj_track_times(o.gcpl, 0) < 0 ||
         H5Pset_obj_track_times(o.dcpl, 0) < 0) {
@@ -207,14 +198,26 @@ nm_status nm_timeseries_finish(nm_timeseries_file *f, nm_error *err)
 {
     h5_out o = {f->file, f->path, err, H5P_DEFAULT, H5P_DEFAULT};
     nm_status st = NM_OK;
-    if (f->file < 0)
-        st = nm_error_set(err, NM_ERR_USAGE, f->path, 0, NULL, "nothing was added to the file");
-    else if (H5Fclose(f->file) < 0) // the core driver writes the file here
+    /* the image is what the core driver holds once the metadata HDF5 still caches (object
+     * headers, the superblock's end of file) is flushed into it */
+    ssize_t n = H5Fflush(f->file, H5F_SCOPE_LOCAL) < 0 ? -1 : H5Fget_file_image(f->file, NULL, 0);
+    void *image = n > 0 ? malloc((size_t)n) : NULL;
+    if (n <= 0 || (image && H5Fget_file_image(f->file, image, (size_t)n) != n))
         st = h5_fail(&o, NULL);
-    if (st == NM_OK)
-        st = nm_atomic_rename(f->tmp, f->path, err); // synced, then renamed onto the target
-    else if (f->file >= 0)
-        unlink(f->tmp);
+    else if (!image)
+        st = nm_error_set(err, NM_ERR_NOMEM, f->path, 0, NULL, "out of memory");
+    if (H5Fclose(f->file) < 0 && st == NM_OK)
+        st = h5_fail(&o, NULL);
+    nm_atomic_file af;
+    if (st == NM_OK && (st = nm_atomic_open(&af, f->path, err)) == NM_OK) {
+        if (fwrite(image, 1, (size_t)n, af.fp) != (size_t)n) {
+            nm_atomic_abort(&af);
+            st = nm_error_set(err, NM_ERR_IO, f->path, 0, NULL, "write failed");
+        } else {
+            st = nm_atomic_commit(&af, err); // synced, then renamed onto the target
+        }
+    }
+    free(image);
     free(f);
     return st;
 }
@@ -223,10 +226,7 @@ void nm_timeseries_discard(nm_timeseries_file *f)
 {
     if (!f)
         return;
-    if (f->file >= 0) {
-        H5Fclose(f->file);
-        unlink(f->tmp);
-    }
+    H5Fclose(f->file); // in memory only: nothing on disk
     free(f);
 }
 
