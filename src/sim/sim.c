@@ -37,6 +37,8 @@ struct nm_sim {
     double *root_level, *root_time; /* n_roots; root_time[n_watch + i] is ligament i's rupture */
     unsigned char *root_done;
     double *root_strain;    /* nlig: a root evaluation's strains, each ligament's once */
+    int *root_pending;      /* nlig: each ligament's watched levels not crossed yet (a
+                               ligament whose levels are all crossed is not measured again) */
     long root_returns;
     nm_sim_stats before; /* the counters of integrations before a restart (CVodeReInit zeroes them) */
     int nfree, free_body[NM_NBODY], slot[NM_NBODY]; /* slot: state offset of a free body, -1 if prescribed */
@@ -149,6 +151,7 @@ void nm_sim_free(nm_sim *s)
     solver_free(s);
     free(s->root_lig);
     free(s->root_strain);
+    free(s->root_pending);
     if (s->sun)
         SUNContext_Free(&s->sun);
     nm_dyn_free(&s->dyn);
@@ -470,13 +473,17 @@ nm_status nm_sim_watch_strains(nm_sim *s, size_t n, const int *lig, const double
     ints = (ints + sizeof(double) - 1) / sizeof(double) * sizeof(double);
     char *mem = nm_calloc(1, ints + dbl + nr + 1);
     double *rs = nm_calloc((size_t)nl + 1, sizeof *rs);
-    if (!mem || !rs) {
+    int *rp = nm_calloc((size_t)nl + 1, sizeof *rp);
+    if (!mem || !rs || !rp) {
         free(mem);
         free(rs);
+        free(rp);
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
     }
     free(s->root_strain);
     s->root_strain = rs;
+    free(s->root_pending);
+    s->root_pending = rp;
     free(s->root_lig);
     s->root_lig = (int *)mem;
     s->root_dir = s->root_lig + nr;
@@ -534,7 +541,7 @@ static int roots(sunrealtype t, N_Vector y, sunrealtype *g, void *user)
         memcpy(r[b], rb, sizeof r[b]);
     }
     for (int i = 0; i < s->m->nlig; i++) { // every ligament is watched, at e_fail at least
-        if (!s->dyn.lig_active[i])
+        if (!s->dyn.lig_active[i] || !s->root_pending[i])
             continue;
         const nm_ligament *l = &s->m->lig[i];
         double xa[3], xb[3], d[3];
@@ -567,6 +574,7 @@ static nm_status take_roots(nm_sim *s, double tr, nm_error *err)
         s->root_done[w] = 1;
         s->root_time[w] = tr;
         int i = s->root_lig[w];
+        s->root_pending[i]--;
         if (w >= s->n_watch && !s->dyn.lig_ruptured[i]) {
             s->dyn.lig_ruptured[i] = 1;
             restart |= s->dyn.opt.progressive_rupture;
@@ -746,9 +754,12 @@ nm_status nm_sim_reset(nm_sim *s, double t0, nm_error *err)
     memset(s->dyn.lig_ruptured, 0, s->m->nlig > 0 ? (size_t)s->m->nlig : 1);
     s->root_returns = 0;
     memset(&s->before, 0, sizeof s->before);
+    if (s->n_roots)
+        memset(s->root_pending, 0, (size_t)s->m->nlig * sizeof *s->root_pending);
     for (int w = 0; w < s->n_roots; w++) {
         s->root_done[w] = 0;
         s->root_time[w] = NAN;
+        s->root_pending[s->root_lig[w]]++;
     }
     nm_status st = evaluate(s, t0, err); // prescribed bodies at t0
     if (st != NM_OK)
