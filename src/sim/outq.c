@@ -3,21 +3,21 @@
  * A ring of SLOTS slots between the integrating thread (the producer: head) and the queue's
  * thread (the consumer: tail); both counters only grow, a slot is head % SLOTS. Outputs come
  * every 0.1-1 ms of the integration and take some 10 us each to evaluate, so the consumer is
- * mostly waiting: it spins for a while (a wake-up through the kernel costs the producer a
- * system call per output) and then sleeps on a condition variable, which the producer signals
- * only when the consumer has said it sleeps. The handshake is sequentially consistent: the
- * consumer announces its sleep and then looks at head once more, the producer publishes head
- * and then looks at the announcement, so one of the two always sees the other. */
+ * mostly idle, and it need not be quick: it sleeps POLL_US at a time when the ring is empty
+ * and looks again, so the producer never makes a system call to wake it (a futex wake per
+ * output would cost the integrating thread more than the queue saves) and the consumer does not
+ * spin a processor. Only a full ring (the consumer behind) and the end of the run wake it. */
 #include <pthread.h>
 #include <sched.h>
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "sim/outq.h"
 
 #define SLOTS 64
-#define SPINS 20000 /* polls before the consumer sleeps: some 100-200 us */
+#define POLL_US 200 /* the consumer's nap on an empty ring: 64 slots last 6 ms or more */
 
 typedef struct {
     size_t k;
@@ -36,8 +36,7 @@ struct nm_outq {
     unsigned char *rupt;      /* SLOTS x nlig: each slot's latched ruptures */
     _Alignas(64) atomic_size_t head; /* written by the producer */
     _Alignas(64) atomic_size_t tail; /* written by the consumer */
-    _Alignas(64) atomic_int sleeping; /* the consumer waits on `wake` */
-    atomic_int done;          /* the producer has pushed its last output */
+    _Alignas(64) atomic_int done; /* the producer has pushed its last output */
     atomic_int status;        /* the consumer's first error (nm_status), NM_OK until then */
     nm_error err;             /* an evaluation's error message, read after the join */
     int eval_failed;          /* the error is the evaluation's (the callback reports its own) */
@@ -46,34 +45,25 @@ struct nm_outq {
     pthread_t thread;
 };
 
-static void cpu_relax(void)
-{
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#elif defined(__aarch64__)
-    __asm__ __volatile__("yield");
-#endif
-}
-
 // the consumer: the next slot to handle, or 0 when the producer is done and the ring empty
 static int wait_for_slot(nm_outq *q, size_t tail)
 {
-    for (int spin = 0;; spin++) {
+    for (;;) {
         if (atomic_load_explicit(&q->head, memory_order_acquire) != tail)
             return 1;
         if (atomic_load_explicit(&q->done, memory_order_acquire))
             return atomic_load(&q->head) != tail;
-        if (spin < SPINS) {
-            cpu_relax();
-            continue;
+        struct timespec until;
+        clock_gettime(CLOCK_MONOTONIC, &until);
+        until.tv_nsec += POLL_US * 1000L;
+        if (until.tv_nsec >= 1000000000L) {
+            until.tv_sec++;
+            until.tv_nsec -= 1000000000L;
         }
         pthread_mutex_lock(&q->lock);
-        atomic_store(&q->sleeping, 1);
-        while (atomic_load(&q->head) == tail && !atomic_load(&q->done))
-            pthread_cond_wait(&q->wake, &q->lock);
-        atomic_store(&q->sleeping, 0);
+        if (atomic_load(&q->head) == tail && !atomic_load(&q->done))
+            pthread_cond_timedwait(&q->wake, &q->lock, &until); // woken early by wake()
         pthread_mutex_unlock(&q->lock);
-        spin = 0;
     }
 }
 
@@ -99,14 +89,12 @@ static void *consumer(void *arg)
     return NULL;
 }
 
-// the producer: the consumer woken if it sleeps
+// the producer: the consumer woken (the ring is full, or the run is over)
 static void wake(nm_outq *q)
 {
-    if (atomic_load(&q->sleeping)) {
-        pthread_mutex_lock(&q->lock);
-        pthread_cond_signal(&q->wake);
-        pthread_mutex_unlock(&q->lock);
-    }
+    pthread_mutex_lock(&q->lock);
+    pthread_cond_signal(&q->wake);
+    pthread_mutex_unlock(&q->lock);
 }
 
 static void outq_free(nm_outq *q)
@@ -150,12 +138,15 @@ nm_status nm_outq_start(nm_outq **out_q, const nm_dyn *proto, nm_outq_eval_fn ev
     q->ctx = ctx;
     atomic_init(&q->head, 0);
     atomic_init(&q->tail, 0);
-    atomic_init(&q->sleeping, 0);
     atomic_init(&q->done, 0);
     atomic_init(&q->status, NM_OK);
     nm_error_clear(&q->err);
     pthread_mutex_init(&q->lock, NULL);
-    pthread_cond_init(&q->wake, NULL);
+    pthread_condattr_t ca; // timed waits on the monotonic clock
+    pthread_condattr_init(&ca);
+    pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
+    pthread_cond_init(&q->wake, &ca);
+    pthread_condattr_destroy(&ca);
     if (pthread_create(&q->thread, NULL, consumer, q) != 0) {
         pthread_cond_destroy(&q->wake);
         pthread_mutex_destroy(&q->lock);
@@ -170,7 +161,7 @@ nm_status nm_outq_push(nm_outq *q, size_t k, double t, const nm_dyn *d)
 {
     size_t head = atomic_load_explicit(&q->head, memory_order_relaxed);
     while (head - atomic_load_explicit(&q->tail, memory_order_acquire) >= SLOTS) {
-        wake(q);     // full: the consumer is behind (or asleep with work, which cannot last)
+        wake(q); // full: the consumer is behind, or napping
         sched_yield();
     }
     slot *s = &q->ring[head % SLOTS];
@@ -179,8 +170,7 @@ nm_status nm_outq_push(nm_outq *q, size_t k, double t, const nm_dyn *d)
     memcpy(s->bs, d->bs, sizeof s->bs);
     if (q->nlig)
         memcpy(q->rupt + (head % SLOTS) * q->nlig, d->lig_ruptured, q->nlig);
-    atomic_store(&q->head, head + 1); // sequentially consistent: before the look at `sleeping`
-    wake(q);
+    atomic_store_explicit(&q->head, head + 1, memory_order_release);
     return (nm_status)atomic_load_explicit(&q->status, memory_order_relaxed);
 }
 
@@ -189,9 +179,7 @@ nm_status nm_outq_finish(nm_outq *q, nm_error *err)
     if (!q)
         return NM_OK;
     atomic_store(&q->done, 1);
-    pthread_mutex_lock(&q->lock);
-    pthread_cond_signal(&q->wake);
-    pthread_mutex_unlock(&q->lock);
+    wake(q);
     pthread_join(q->thread, NULL);
     nm_status st = (nm_status)atomic_load(&q->status);
     if (st != NM_OK && q->eval_failed && err)
