@@ -18,8 +18,10 @@
 #include "model/muscles.h"
 
 /* SHA-256 of a buffer as 64 lower-case hex digits and a NUL; the deck checksum. Internal to the
- * library (not in model.h); the unit tests declare it to check it against known vectors. */
+ * library (not in model.h); the unit tests declare it to check it against known vectors, and
+ * the portable form against it. */
 void nm_model_sha256_hex(const void *data, size_t n, char hex[65]);
+void nm_model_sha256_hex_portable(const void *data, size_t n, char hex[65]);
 
 #define DECK_MAX_BYTES ((size_t)64 << 20)
 #define LIG_MAX 1024
@@ -93,8 +95,8 @@ static const uint32_t SHA_K[64] = {
 
 static uint32_t rotr(uint32_t x, int n) { return (x >> n) | (x << (32 - n)); }
 
-// one 64-byte block into the state
-static void sha256_block(uint32_t h[8], const unsigned char *p)
+// one 64-byte block into the state, portably
+static void sha256_block_c(uint32_t h[8], const unsigned char *p)
 {
     uint32_t w[64];
     for (int i = 0; i < 16; i++)
@@ -122,14 +124,88 @@ static void sha256_block(uint32_t h[8], const unsigned char *p)
     h[0] += a, h[1] += b, h[2] += c, h[3] += d, h[4] += e, h[5] += f, h[6] += g, h[7] += k;
 }
 
-void nm_model_sha256_hex(const void *data, size_t n, char hex[65])
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <cpuid.h>
+#include <immintrin.h>
+#define SHA256_NI 1
+
+/* n blocks with the x86 SHA extensions (Intel's SHA-NI, also on AMD since Zen): the state is
+ * kept as the two registers the instructions take, A B E F and C D G H, and the message
+ * schedule made four words at a time (sha256msg1 the sigma0 half, sha256msg2 the sigma1
+ * half). The same digest as sha256_block_c, some ten times faster: the deck and the muscle
+ * file (250 kB) in 0.1 ms instead of 1.3 */
+__attribute__((target("sha,sse4.1"))) static void sha256_blocks_ni(uint32_t h[8],
+                                                                   const unsigned char *p,
+                                                                   size_t n)
+{
+    const __m128i be = _mm_set_epi64x(0x0c0d0e0f08090a0bLL, 0x0405060700010203LL);
+    __m128i dcba = _mm_loadu_si128((const __m128i *)&h[0]);
+    __m128i hgfe = _mm_loadu_si128((const __m128i *)&h[4]);
+    __m128i cdab = _mm_shuffle_epi32(dcba, 0xB1);
+    __m128i efgh = _mm_shuffle_epi32(hgfe, 0x1B);
+    __m128i abef = _mm_alignr_epi8(cdab, efgh, 8);
+    __m128i cdgh = _mm_blend_epi16(efgh, cdab, 0xF0);
+    for (; n > 0; n--, p += 64) {
+        __m128i s0 = abef, s1 = cdgh, w[4];
+        for (int g = 0; g < 16; g++) {
+            if (g < 4) {
+                w[g] = _mm_shuffle_epi8(_mm_loadu_si128((const __m128i *)(p + 16 * g)), be);
+            } else { // W[t..t+3] from W[t-16..t-1]
+                __m128i x = _mm_sha256msg1_epu32(w[g & 3], w[(g + 1) & 3]);
+                x = _mm_add_epi32(x, _mm_alignr_epi8(w[(g + 3) & 3], w[(g + 2) & 3], 4));
+                w[g & 3] = _mm_sha256msg2_epu32(x, w[(g + 3) & 3]);
+            }
+            __m128i k = _mm_add_epi32(w[g & 3], _mm_loadu_si128((const __m128i *)&SHA_K[4 * g]));
+            s1 = _mm_sha256rnds2_epu32(s1, s0, k);
+            s0 = _mm_sha256rnds2_epu32(s0, s1, _mm_shuffle_epi32(k, 0x0E));
+        }
+        abef = _mm_add_epi32(abef, s0);
+        cdgh = _mm_add_epi32(cdgh, s1);
+    }
+    __m128i feba = _mm_shuffle_epi32(abef, 0x1B);
+    __m128i dchg = _mm_shuffle_epi32(cdgh, 0xB1);
+    _mm_storeu_si128((__m128i *)&h[0], _mm_blend_epi16(feba, dchg, 0xF0));
+    _mm_storeu_si128((__m128i *)&h[4], _mm_alignr_epi8(dchg, feba, 8));
+}
+
+// the processor has the SHA extensions and SSE4.1 (CPUID leaf 7 EBX bit 29, leaf 1 ECX bit 19)
+static int have_sha_ni(void)
+{
+    unsigned a, b, c, d;
+    if (!__get_cpuid(1, &a, &b, &c, &d) || !(c & (1u << 19)))
+        return 0;
+    return __get_cpuid_count(7, 0, &a, &b, &c, &d) && (b & (1u << 29));
+}
+#endif
+
+// n blocks into the state, with the SHA extensions where the processor has them (and not
+// `portable`)
+static void sha256_blocks(uint32_t h[8], const unsigned char *p, size_t n, int portable)
+{
+#ifdef SHA256_NI
+    static int ni = -1;
+    if (ni < 0)
+        ni = have_sha_ni();
+    if (ni && !portable) {
+        sha256_blocks_ni(h, p, n);
+        return;
+    }
+#else
+    (void)portable;
+#endif
+    for (; n > 0; n--, p += 64)
+        sha256_block_c(h, p);
+}
+
+static void sha256_hex(const void *data, size_t n, char hex[65], int portable)
 {
     uint32_t h[8] = {0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
                      0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19};
     const unsigned char *p = data;
     size_t left = n;
-    for (; left >= 64; left -= 64, p += 64)
-        sha256_block(h, p);
+    sha256_blocks(h, p, left / 64, portable);
+    p += left / 64 * 64;
+    left %= 64;
     unsigned char tail[128] = {0};
     memcpy(tail, p, left);
     tail[left] = 0x80;
@@ -137,9 +213,7 @@ void nm_model_sha256_hex(const void *data, size_t n, char hex[65])
     uint64_t bits = (uint64_t)n * 8u;
     for (int i = 0; i < 8; i++)
         tail[tlen - 1 - (size_t)i] = (unsigned char)(bits >> (8 * i));
-    sha256_block(h, tail);
-    if (tlen == 128)
-        sha256_block(h, tail + 64);
+    sha256_blocks(h, tail, tlen / 64, portable);
     static const char digits[] = "0123456789abcdef";
     for (int i = 0; i < 32; i++) {
         unsigned v = (h[i / 4] >> (24 - 8 * (i % 4))) & 0xffu;
@@ -147,6 +221,16 @@ void nm_model_sha256_hex(const void *data, size_t n, char hex[65])
         hex[2 * i + 1] = digits[v & 15u];
     }
     hex[64] = '\0';
+}
+
+void nm_model_sha256_hex(const void *data, size_t n, char hex[65])
+{
+    sha256_hex(data, n, hex, 0);
+}
+
+void nm_model_sha256_hex_portable(const void *data, size_t n, char hex[65])
+{
+    sha256_hex(data, n, hex, 1);
 }
 
 /* ================================================================ reading the deck: context */

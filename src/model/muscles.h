@@ -24,7 +24,9 @@ double nm_bezier_eval(const nm_bezier *b, double x, double *slope);
 void nm_mcurve_build(nm_mcurve *c, const nm_bezier *b);
 void nm_mcurve2_build(nm_mcurve2 *c, const nm_bezier *act, const nm_bezier *pas);
 
-/* SHA-256 of a buffer (model.c) */
+/* SHA-256 of a buffer (model.c), with the processor's SHA extensions where it has them, and
+ * the portable C alone (the same digest; for tests) */
 void nm_model_sha256_hex(const void *data, size_t n, char hex[65]);
+void nm_model_sha256_hex_portable(const void *data, size_t n, char hex[65]);
 
 #endif

@@ -9,6 +9,7 @@
 
 /* internal to src/model/model.c (not in the public header) */
 void nm_model_sha256_hex(const void *data, size_t n, char hex[65]);
+void nm_model_sha256_hex_portable(const void *data, size_t n, char hex[65]);
 
 #define DECK "neckmodel/male50.json"
 #define SMALL "fuzz/corpus/model/small.json"
@@ -848,23 +849,56 @@ static void test_ligament_type_names_round_trip(void **state)
     assert_string_equal(nm_ligament_type_name(NM_LIG_NTYPES), "?");
 }
 
-// FIPS 180-2 examples: "abc", the empty string, a two-block message, and 1000 x 'a'
+/* FIPS 180-2 examples: "abc", the empty string, a two-block message, and 1,000,000 x 'a', by
+ * the digest a run uses (the processor's SHA extensions where it has them) and by the portable
+ * C alone */
 static void test_sha256_known_vectors(void **state)
 {
     (void)state;
-    char hex[65];
-    nm_model_sha256_hex("abc", 3, hex);
-    assert_string_equal(hex, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
-    nm_model_sha256_hex("", 0, hex);
-    assert_string_equal(hex, "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
-    const char *two = "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq";
-    nm_model_sha256_hex(two, strlen(two), hex);
-    assert_string_equal(hex, "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
     char *a = malloc(1000000);
     memset(a, 'a', 1000000);
-    nm_model_sha256_hex(a, 1000000, hex);
-    assert_string_equal(hex, "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+    const char *two = "abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq";
+    for (int portable = 0; portable < 2; portable++) {
+        void (*sha)(const void *, size_t, char *) =
+            portable ? nm_model_sha256_hex_portable : nm_model_sha256_hex;
+        char hex[65];
+        sha("abc", 3, hex);
+        assert_string_equal(hex, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+        sha("", 0, hex);
+        assert_string_equal(hex, "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+        sha(two, strlen(two), hex);
+        assert_string_equal(hex, "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+        sha(a, 1000000, hex);
+        assert_string_equal(hex, "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+    }
     free(a);
+}
+
+/* the two digests agree on every length from 0 to 600 bytes (every padding case and block
+ * count) of pseudo-random data, and on the deck itself */
+static void test_sha256_the_fast_and_portable_digests_agree(void **state)
+{
+    (void)state;
+    unsigned char buf[600];
+    unsigned x = 12345;
+    for (size_t i = 0; i < sizeof buf; i++) {
+        x = x * 1103515245u + 12345u;
+        buf[i] = (unsigned char)(x >> 16);
+    }
+    char h1[65], h2[65];
+    for (size_t n = 0; n <= sizeof buf; n++) {
+        nm_model_sha256_hex(buf, n, h1);
+        nm_model_sha256_hex_portable(buf, n, h2);
+        assert_string_equal(h1, h2);
+    }
+    char *text = NULL;
+    size_t len = 0;
+    nm_error err;
+    nm_assert_ok(nm_read_file(DECK, (size_t)1 << 26, &text, &len, &err), &err);
+    nm_model_sha256_hex(text, len, h1);
+    nm_model_sha256_hex_portable(text, len, h2);
+    assert_string_equal(h1, h2);
+    free(text);
 }
 
 int main(void)
@@ -889,6 +923,7 @@ int main(void)
         cmocka_unit_test(test_curve_eval_interpolates_monotone_and_extends_linearly),
         cmocka_unit_test(test_ligament_type_names_round_trip),
         cmocka_unit_test(test_sha256_known_vectors),
+        cmocka_unit_test(test_sha256_the_fast_and_portable_digests_agree),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
