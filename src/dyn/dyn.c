@@ -12,6 +12,8 @@
 #include "dyn/rigid.h"
 #include "neckmon/dyn.h"
 
+#define LIG_WORK 9 /* doubles of scratch per ligament (ligaments_load) */
+
 nm_dyn_options nm_dyn_defaults(void)
 {
     nm_dyn_options o = {.damping = 1, .rate_effects = 1, .muscles = 1};
@@ -26,7 +28,8 @@ nm_status nm_dyn_init(nm_dyn *d, const nm_model *m, const nm_dyn_options *opt, n
     size_t n = m->nlig > 0 ? (size_t)m->nlig : 1;
     d->lig_length = nm_calloc(4 * n, sizeof(double));
     d->lig_active = nm_calloc(2 * n, 1);
-    if (!d->lig_length || !d->lig_active) {
+    d->lig_work = nm_calloc(LIG_WORK * n, sizeof(double));
+    if (!d->lig_length || !d->lig_active || !d->lig_work) {
         nm_dyn_free(d);
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
     }
@@ -38,7 +41,8 @@ nm_status nm_dyn_init(nm_dyn *d, const nm_model *m, const nm_dyn_options *opt, n
     size_t nm = m->nmus > 0 ? (size_t)m->nmus : 1;
     d->mus_act = nm_calloc(4 * nm, sizeof(double));
     d->mus_active = nm_calloc(nm, 1);
-    if (!d->mus_act || !d->mus_active) {
+    d->mus_work = nm_calloc(nm_dyn_muscle_work_size(m->nmus), sizeof(double));
+    if (!d->mus_act || !d->mus_active || !d->mus_work) {
         nm_dyn_free(d);
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
     }
@@ -60,12 +64,16 @@ void nm_dyn_free(nm_dyn *d)
 {
     free(d->lig_length);
     free(d->lig_active);
+    free(d->lig_work);
     free(d->mus_act);
     free(d->mus_active);
+    free(d->mus_work);
     d->lig_length = NULL;
     d->lig_active = NULL;
+    d->lig_work = NULL;
     d->mus_act = NULL;
     d->mus_active = NULL;
+    d->mus_work = NULL;
 }
 
 // ---------------------------------------------------------------- kinematics
@@ -180,30 +188,51 @@ static void joint_load(nm_dyn *d, int j)
 
 // ---------------------------------------------------------------- ligaments
 
-// one tension-only line element between two bodies
-static void ligament_load(nm_dyn *d, int i)
+/* Every ligament, a tension-only line element between two bodies, in three passes as the
+ * muscles (muscle.c): each one's length, rate, strain and direction; the tensions; the pulls,
+ * added in ligament order as one ligament at a time would (the same F and T to the last bit).
+ * The passes let the processor overlap many ligaments' square roots, divisions and logarithms.
+ * Scratch: d->lig_work, per ligament its direction and both attachment points (LIG_WORK). */
+
+static void ligament_path(nm_dyn *d, int i, double *w)
 {
     const nm_ligament *l = &d->m->lig[i];
-    double xa[3], xad[3], aa[3], xb[3], xbd[3], ab[3];
+    double *u = w, *xa = w + 3, *xb = w + 6;
+    double xad[3], aa[3], xbd[3], ab[3];
     nm_dyn_point_state(d, l->body_a, l->pa, xa, xad, aa);
     nm_dyn_point_state(d, l->body_b, l->pb, xb, xbd, ab);
     double s[3], sd[3];
     v3_sub(xb, xa, s);
     v3_sub(xbd, xad, sd);
     double len = v3_norm(s);
-    double u[3] = {s[0] / len, s[1] / len, s[2] / len};
-    double rate = v3_dot(u, sd);
-    double e = (len - l->l0) / l->l0;
+    u[0] = s[0] / len;
+    u[1] = s[1] / len;
+    u[2] = s[2] / len;
     d->lig_length[i] = len;
-    d->lig_rate[i] = rate;
-    d->lig_strain[i] = e;
-    double f = d->lig_active[i] ? nm_ligament_tension(l, e, rate, &d->opt, d->lig_ruptured[i]) : 0.0;
-    d->lig_force[i] = f;
-    if (f == 0.0)
-        return;
-    double fb[3] = {-f * u[0], -f * u[1], -f * u[2]}, fa[3] = {f * u[0], f * u[1], f * u[2]};
-    nm_dyn_apply(d, l->body_b, fb, xb);
-    nm_dyn_apply(d, l->body_a, fa, xa);
+    d->lig_rate[i] = v3_dot(u, sd);
+    d->lig_strain[i] = (len - l->l0) / l->l0;
+}
+
+static void ligaments_load(nm_dyn *d)
+{
+    int n = d->m->nlig;
+    for (int i = 0; i < n; i++)
+        ligament_path(d, i, d->lig_work + (size_t)i * LIG_WORK);
+    for (int i = 0; i < n; i++)
+        d->lig_force[i] = d->lig_active[i] ? nm_ligament_tension(&d->m->lig[i], d->lig_strain[i],
+                                                                 d->lig_rate[i], &d->opt,
+                                                                 d->lig_ruptured[i])
+                                           : 0.0;
+    for (int i = 0; i < n; i++) {
+        double f = d->lig_force[i];
+        if (f == 0.0)
+            continue;
+        const nm_ligament *l = &d->m->lig[i];
+        const double *u = d->lig_work + (size_t)i * LIG_WORK;
+        double fb[3] = {-f * u[0], -f * u[1], -f * u[2]}, fa[3] = {f * u[0], f * u[1], f * u[2]};
+        nm_dyn_apply(d, l->body_b, fb, u + 6);
+        nm_dyn_apply(d, l->body_a, fa, u + 3);
+    }
 }
 
 // ---------------------------------------------------------------- the whole evaluation
@@ -214,10 +243,8 @@ void nm_dyn_forces(nm_dyn *d)
     for (int j = 0; j < NM_NJOINT; j++)
         if (d->joint_active[j])
             joint_load(d, j);
-    for (int i = 0; i < d->m->nlig; i++)
-        ligament_load(d, i);
-    for (int i = 0; i < d->m->nmus; i++)
-        nm_dyn_muscle_load(d, i); /* muscle.c */
+    ligaments_load(d);
+    nm_dyn_muscles_load(d); /* muscle.c */
     if (d->opt.gravity)
         for (int b = 0; b < NM_NBODY; b++)
             for (int k = 0; k < 3; k++)

@@ -18,8 +18,9 @@ static inline void nm_dyn_point_state(const nm_dyn *d, int b, const double p[3],
 
 /* add force f (world) applied at world point x to body b (dyn.c) */
 void nm_dyn_apply(nm_dyn *d, int b, const double f[3], const double x[3]);
-/* the loads of muscle i: its path's length and rate, the tension, the pull of every segment on
- * the bodies at its ends (muscle.c) */
-void nm_dyn_muscle_load(nm_dyn *d, int i);
+/* every muscle's loads: its path's length and rate, the tension, the pull of every segment on
+ * the bodies at its ends (muscle.c); its scratch, doubles for nmus muscles (d->mus_work) */
+void nm_dyn_muscles_load(nm_dyn *d);
+size_t nm_dyn_muscle_work_size(int nmus);
 
 #endif

@@ -79,17 +79,27 @@ double nm_muscle_tension_d(const nm_muscle_law *law, const nm_muscle *mu, double
     return tension(law, mu, l, v, a, dt_dl, dt_dv);
 }
 
-void nm_dyn_muscle_load(nm_dyn *d, int i)
+/* Every muscle's loads, in three passes over the muscles: each path's length, rate and segment
+ * directions; the tensions; the pulls on the bodies. The passes carry no dependence from one
+ * muscle to the next, so the processor overlaps the square roots and divisions of many muscles
+ * (one muscle at a time, each waited on its own chain of them); the pulls are added in the same
+ * order as before, so F and T are the same to the last bit. Scratch: d->mus_work, per muscle
+ * NM_MUSCLE_MAXPTS segment directions and point arms. */
+#define WORK_PER_MUSCLE (2 * NM_MUSCLE_MAXPTS * 3)
+
+// the ends of segments between two bodies (the points that move against their neighbours)
+static int point_moves(const nm_muscle *mu, int k)
+{
+    return (k > 0 && mu->seg_len0[k - 1] == 0.0) || (k + 1 < mu->npts && mu->seg_len0[k] == 0.0);
+}
+
+// muscle i's path length and lengthening rate, its segments' directions u and points' arms
+static void muscle_path(nm_dyn *d, int i, double (*u)[3], double (*arm)[3])
 {
     const nm_muscle *mu = &d->m->mus[i];
-    if (!d->mus_active[i]) { // removed, or no muscles in this run: nothing to compute
-        d->mus_length[i] = d->mus_rate[i] = d->mus_force[i] = 0.0;
-        return;
-    }
-    double x[NM_MUSCLE_MAXPTS][3], xd[NM_MUSCLE_MAXPTS][3], arm[NM_MUSCLE_MAXPTS][3];
-    double u[NM_MUSCLE_MAXPTS][3];
-    for (int k = 0; k < mu->npts; k++) // the ends of the segments between two bodies
-        if ((k > 0 && mu->seg_len0[k - 1] == 0.0) || (k + 1 < mu->npts && mu->seg_len0[k] == 0.0))
+    double x[NM_MUSCLE_MAXPTS][3], xd[NM_MUSCLE_MAXPTS][3];
+    for (int k = 0; k < mu->npts; k++)
+        if (point_moves(mu, k))
             nm_dyn_point_state(d, mu->body[k], mu->p[k], x[k], xd[k], arm[k]);
     double len = 0.0, rate = 0.0;
     for (int k = 0; k + 1 < mu->npts; k++) {
@@ -108,11 +118,12 @@ void nm_dyn_muscle_load(nm_dyn *d, int i)
     }
     d->mus_length[i] = len;
     d->mus_rate[i] = rate;
-    double t = tension(&d->m->mlaw, mu, len, rate, d->mus_act[i], NULL, NULL);
-    d->mus_force[i] = t;
-    if (t == 0.0)
-        return;
-    // each point pulled toward its neighbours on other bodies: t (u_k - u_k-1)
+}
+
+// each point of muscle i pulled toward its neighbours on other bodies: t (u_k - u_k-1)
+static void muscle_pull(nm_dyn *d, int i, double t, double (*u)[3], double (*arm)[3])
+{
+    const nm_muscle *mu = &d->m->mus[i];
     for (int k = 0; k < mu->npts; k++) {
         int out = k + 1 < mu->npts && mu->seg_len0[k] == 0.0, in = k > 0 && mu->seg_len0[k - 1] == 0.0;
         if (!out && !in)
@@ -127,6 +138,33 @@ void nm_dyn_muscle_load(nm_dyn *d, int i)
             d->T[b][c] += tq[c];
         }
     }
+}
+
+void nm_dyn_muscles_load(nm_dyn *d)
+{
+    int n = d->m->nmus;
+    for (int i = 0; i < n; i++) {
+        double *w = d->mus_work + (size_t)i * WORK_PER_MUSCLE;
+        if (d->mus_active[i]) // removed, or no muscles in this run: nothing to compute
+            muscle_path(d, i, (double(*)[3])w, (double(*)[3])(w + 3 * NM_MUSCLE_MAXPTS));
+        else
+            d->mus_length[i] = d->mus_rate[i] = 0.0;
+    }
+    for (int i = 0; i < n; i++)
+        d->mus_force[i] = d->mus_active[i] ? tension(&d->m->mlaw, &d->m->mus[i], d->mus_length[i],
+                                                     d->mus_rate[i], d->mus_act[i], NULL, NULL)
+                                           : 0.0;
+    for (int i = 0; i < n; i++) {
+        double *w = d->mus_work + (size_t)i * WORK_PER_MUSCLE;
+        if (d->mus_force[i] != 0.0)
+            muscle_pull(d, i, d->mus_force[i], (double(*)[3])w,
+                        (double(*)[3])(w + 3 * NM_MUSCLE_MAXPTS));
+    }
+}
+
+size_t nm_dyn_muscle_work_size(int nmus)
+{
+    return (size_t)(nmus > 0 ? nmus : 1) * WORK_PER_MUSCLE;
 }
 
 double nm_muscle_flexion_arm(const nm_dyn *d, int i, int j)
