@@ -1,7 +1,8 @@
 /* The outputs evaluated on a second thread (nm_sim_options.output_thread, src/sim/outq.c): the
  * callback sees every output once, in order, with the same numbers bit for bit as when the
  * integrating thread evaluates them, ligaments rupturing mid-run included; an error of the
- * callback stops the run and comes back with its message. */
+ * callback stops the run, and a motion that fails mid-run fails it with the motion's message,
+ * either way. */
 #include <math.h>
 
 #include "neckmon/kin.h"
@@ -130,11 +131,48 @@ static void test_a_callback_error_stops_the_run(void **state)
     nm_model_free(m);
 }
 
+// a T1 motion that ends at 50 ms: the run fails there, with the message of the motion's failure
+static nm_status short_motion(void *ctx, double t, nm_body_state *st)
+{
+    if (t > 0.05)
+        return NM_ERR_INPUT;
+    return nm_kin_halfsine_motion(ctx, t, st);
+}
+
+static void test_a_motion_that_ends_fails_the_run_with_its_message(void **state)
+{
+    (void)state;
+    static const nm_halfsine hs = {30 * G, 0.1};
+    nm_model *m;
+    nm_error err;
+    nm_assert_ok(nm_model_load("neckmodel/male50.json", &m, &err), &err);
+    static sample a[NOUT];
+    for (int threaded = 0; threaded < 2; threaded++) {
+        nm_sim_options o = nm_sim_defaults();
+        o.output_thread = threaded;
+        nm_sim *s;
+        nm_assert_ok(nm_sim_create(m, &o, &s, &err), &err);
+        nm_sim_prescribe(s, NM_BODY_T1, (nm_motion){short_motion, (void *)&hs});
+        double t_out[NOUT];
+        for (int k = 0; k < NOUT; k++)
+            t_out[k] = 0.001 * k;
+        nm_assert_ok(nm_sim_reset(s, 0, &err), &err);
+        rec r = {a, 0, 0, 1, NOUT};
+        nm_error_clear(&err);
+        assert_int_equal(nm_sim_run(s, t_out, NOUT, record, &r, &err), NM_ERR_INPUT);
+        assert_non_null(strstr(err.msg, "prescribed motion not available"));
+        assert_true(r.in_order && r.calls >= 40 && r.calls <= 51); // the outputs before 50 ms
+        nm_sim_free(s);
+    }
+    nm_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_a_second_thread_gives_the_same_outputs),
         cmocka_unit_test(test_a_callback_error_stops_the_run),
+        cmocka_unit_test(test_a_motion_that_ends_fails_the_run_with_its_message),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
