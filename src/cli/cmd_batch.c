@@ -36,7 +36,9 @@ static void help(void)
            "                    a build with `make MPI=1`): rank 0 hands out the tests one at a time\n"
            "  -q, --quiet       no progress; only failed tests are printed\n"
            "  --mode, --model, --tables, --map, --t-end   as for `neckmon run`\n"
-           "  --solver, --rtol, --atol-scale              as for `neckmon run`\n\n"
+           "  --solver, --rtol, --atol-scale              as for `neckmon run`\n"
+           "  --threads N       1 or 2, as for `neckmon run` (default 2 only when the jobs leave a\n"
+           "                    processor to spare; 1 under --mpi)\n\n"
            "Progress: a bar with counts, failures and an ETA on a terminal, else a line per test.\n"
            "exit codes: 0 every test ran, 3 some failed, 1 failure of the batch itself (data files\n"
            "not found, the summaries not written), 2 usage error\n");
@@ -50,7 +52,7 @@ static const struct {
     int has_value;
 } RUN_OPTIONS[] = {
     {"--mode", 1}, {"--model", 1}, {"--tables", 1}, {"--map", 1}, {"--t-end", 1},
-    {"--solver", 1}, {"--rtol", 1}, {"--atol-scale", 1},
+    {"--solver", 1}, {"--rtol", 1}, {"--atol-scale", 1}, {"--threads", 1},
 };
 
 static int run_option(const char *a)

@@ -2,7 +2,8 @@
 # CLI tests of `neckmon batch`: every dummy_inputs/ test (all five formats) beside deliberately
 # broken inputs: each good test processed, each broken one listed with its error, exit 3; unique
 # run folders for inputs that share a name; @list files, folders, patterns; --no-html; a test
-# past --timeout and a test that crashes (a signal) fail alone; the usage errors.
+# past --timeout and a test that crashes (a signal) fail alone; --threads passed on; the usage
+# errors.
 # Run by `make test` with NM_BIN set to the built binary.
 . "$(dirname "$0")/lib/common.sh" || exit 1
 ulimit -c 0 2>/dev/null
@@ -159,6 +160,16 @@ expect_rc 2 "$bin" batch dummy_inputs/csv/NBDL_8g_1587.csv -o "$tmp/u" --timeout
 expect_rc 2 "$bin" batch dummy_inputs/csv/NBDL_8g_1587.csv -o "$tmp/u" --bogus
 expect_rc 0 "$bin" batch --help
 grep -q 'exit codes: 0 every test ran, 3 some failed' "$tmp/out" || fail "--help: no exit codes"
+# --threads passes on to the runs: the same files with the outputs on a second thread or not
+for th in 1 2; do
+    expect_rc 0 "$bin" batch dummy_inputs/csv/NBDL_8g_1587.csv -o "$tmp/th$th" --no-html -j 1 \
+        --t-end 0.1 --threads $th
+done
+h1=$(find "$tmp/th1" -name timeseries.h5) h2=$(find "$tmp/th2" -name timeseries.h5)
+[ -n "$h1" ] && [ -n "$h2" ] || fail "--threads: no timeseries.h5 ($h1, $h2)"
+cmp -s "$h1" "$h2" || fail "batch --threads 1 and 2 differ"
+expect_rc 2 "$bin" batch dummy_inputs/csv/NBDL_8g_1587.csv -o "$tmp/th3" --threads 3
+grep -q "threads is 1 or 2" "$tmp/err" || fail "--threads 3: $(cat "$tmp/err")"
 expect_rc 2 "$bin" batch dummy_inputs/csv/NBDL_8g_1587.csv -o "$tmp/u" --mpi   # make test: no MPI
 grep -q 'make MPI=1' "$tmp/err" || fail "--mpi without MPI: $(cat "$tmp/err")"
 [ -e "$tmp/u" ] && fail "a usage error created the output folder"
