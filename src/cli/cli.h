@@ -33,6 +33,9 @@ void nm_cli_memory_setup(void);
 /* after nm_cli_memory_setup: the heap's first `bytes` faulted in by a second thread, beside the
  * caller's work (src/cli/mem.c; nothing on one processor or without MADV_POPULATE_WRITE) */
 void nm_cli_memory_prefault(size_t bytes);
+/* the processors this process may run on (its affinity mask: a cpuset or taskset counts), at
+ * least 1 (mem.c) */
+int nm_cli_cpus(void);
 
 int nm_cmd_channels(int argc, char **argv);
 int nm_cmd_convert(int argc, char **argv);

@@ -127,7 +127,7 @@ static int parse_args(int argc, char **argv, batch_opts *o, char **run_argv, int
     if (o->n_args == 0)
         return nm_cli_usage("batch", "needs at least one INPUT");
     int rc = nm_run_parse_args(nrun, run_argv, 0, 0, &o->run, done);
-    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    long cores = nm_cli_cpus();
     if (!o->jobs)
         o->jobs = o->mpi ? 1 : cores > 0 ? (int)cores : 1;
     /* a simulation's second thread only where the jobs leave processors to spare (an MPI rank

@@ -233,7 +233,7 @@ static nm_status simulate(const nm_run_data *d, const nm_chset *set, const nm_cr
         dopt.sim.rtol = o->rtol;
     if (o->atol_scale > 0)
         dopt.sim.atol_scale = o->atol_scale;
-    dopt.sim.output_thread = o->threads ? o->threads == 2 : sysconf(_SC_NPROCESSORS_ONLN) >= 2;
+    dopt.sim.output_thread = o->threads ? o->threads == 2 : nm_cli_cpus() >= 2;
     double D = cr->dummy.condyle_offset_m.value;
     if (dopt.mode == NM_DRIVE_T1_NECKLOAD && !cr->loads_from_head && isfinite(D))
         dopt.condyle_offset_m = D;

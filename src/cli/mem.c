@@ -15,9 +15,10 @@
  * heap: nm_cli_memory_prefault has a second thread fault the heap's first pages in while the
  * run loads, MADV_POPULATE_WRITE (Linux 5.14), which maps them as a write would without writing
  * anything, so it races with nothing the allocator does. */
-#define _DEFAULT_SOURCE
+#define _GNU_SOURCE /* sched_getaffinity, CPU_COUNT; and what _DEFAULT_SOURCE gives */
 #include <malloc.h>
 #include <pthread.h>
+#include <sched.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <sys/mman.h>
@@ -68,7 +69,7 @@ static void *prefault(void *arg)
 void nm_cli_memory_prefault(size_t bytes)
 {
 #ifdef MADV_POPULATE_WRITE
-    if (!heap_lo || sysconf(_SC_NPROCESSORS_ONLN) < 2) // on one processor it only delays the run
+    if (!heap_lo || nm_cli_cpus() < 2) // on one processor it only delays the run
         return;
     size_t room = heap_hi - heap_lo;
     prefault_len = (bytes < room ? bytes : room) & ~(size_t)(HUGE_PAGE - 1);
@@ -78,4 +79,13 @@ void nm_cli_memory_prefault(size_t bytes)
 #else
     (void)bytes;
 #endif
+}
+
+int nm_cli_cpus(void)
+{
+    cpu_set_t set;
+    if (sched_getaffinity(0, sizeof set, &set) == 0 && CPU_COUNT(&set) > 0)
+        return CPU_COUNT(&set);
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n > 0 ? (int)n : 1;
 }
