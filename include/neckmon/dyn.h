@@ -55,6 +55,10 @@ typedef struct {
 } nm_dyn;
 
 nm_status nm_dyn_init(nm_dyn *d, const nm_model *m, const nm_dyn_options *opt, nm_error *err);
+/* d made for proto's model and options, with what a run set on proto beyond them: the removed
+ * joints, ligaments and muscles, the joint preloads, the activations and the body states (an
+ * output thread's copy, src/sim/outq.c); the element outputs are left to its first evaluation */
+nm_status nm_dyn_init_like(nm_dyn *d, const nm_dyn *proto, nm_error *err);
 void nm_dyn_free(nm_dyn *d);
 
 /* forces of every element for the body states in d->bs: fills F, T and the outputs */

@@ -50,8 +50,9 @@ typedef struct {
                               of the elements (nm_dyn_hold_pose; default 0, the drive sets it) */
     int output_thread;     /* 1: nm_sim_run evaluates its outputs and calls the output callback
                               on a second thread (src/sim/outq.h), beside the integration: the
-                              same numbers, some 10 % less wall time where a core is free. The
-                              callback must then not touch the sim. Default 0 */
+                              same numbers; NBDL 1607's simulation 52.8 -> 49 ms (bench_run,
+                              --threads 1 and 2) where a core is free. The callback must then
+                              not touch the sim. Default 0 */
     nm_dyn_options dyn;
 } nm_sim_options;
 

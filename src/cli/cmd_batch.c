@@ -127,13 +127,13 @@ static int parse_args(int argc, char **argv, batch_opts *o, char **run_argv, int
     if (o->n_args == 0)
         return nm_cli_usage("batch", "needs at least one INPUT");
     int rc = nm_run_parse_args(nrun, run_argv, 0, 0, &o->run, done);
-    long cores = nm_cli_cpus();
+    int cores = nm_cli_cpus(); // at least 1
     if (!o->jobs)
-        o->jobs = o->mpi ? 1 : cores > 0 ? (int)cores : 1;
+        o->jobs = o->mpi ? 1 : cores;
     /* a simulation's second thread only where the jobs leave processors to spare (an MPI rank
      * cannot know what else runs on its node) */
     if (!o->run.threads)
-        o->run.threads = !o->mpi && cores >= 2L * o->jobs ? 2 : 1;
+        o->run.threads = !o->mpi && cores >= 2 * o->jobs ? 2 : 1;
     return rc;
 }
 

@@ -809,9 +809,15 @@ static nm_status run_test(const nm_run_opts *o, const nm_run_data *d, const char
     return st;
 }
 
+// --posture all: every posture of the deck, each its own run (run_muscles.c)
+static int posture_sweep(const nm_run_opts *o)
+{
+    return o->posture && strcmp(o->posture, "all") == 0;
+}
+
 nm_status nm_run_one(const nm_run_opts *o, const nm_run_data *d, const char *dir, nm_error *err)
 {
-    if (o->posture && strcmp(o->posture, "all") == 0) // every posture (run_muscles.c)
+    if (posture_sweep(o))
         return nm_run_postures(o, d, dir, err);
     results_writer w;
     writer_start(&w, dir);
@@ -836,7 +842,7 @@ int nm_cmd_run(int argc, char **argv)
     nm_error_clear(&err);
     /* one test: its writer sets HDF5 up beside the loading of the model (a posture sweep
      * starts one writer per posture, in nm_run_one) */
-    int sweep = o.posture && strcmp(o.posture, "all") == 0;
+    int sweep = posture_sweep(&o);
     results_writer w;
     if (!sweep)
         writer_start(&w, dir);

@@ -23,8 +23,9 @@ typedef struct {
     int solver;
     double rtol, atol_scale;
     int threads;      /* --threads N: 2 = the simulation's outputs evaluated on a second thread
-                         (sim.h output_thread), 1 = one thread; 0: 2 when this machine has two
-                         processors or more (a batch sets 1 when its jobs fill them) */
+                         (sim.h output_thread), 1 = one thread; 0: 2 when the process may run on
+                         two processors or more (nm_cli_cpus; a batch sets 1 when its jobs fill
+                         them) */
 } nm_run_opts;
 
 /* the run options in argv[first..argc-1] (INPUT optional when need_input is 0); *done when

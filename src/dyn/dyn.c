@@ -60,6 +60,23 @@ nm_status nm_dyn_init(nm_dyn *d, const nm_model *m, const nm_dyn_options *opt, n
     return NM_OK;
 }
 
+nm_status nm_dyn_init_like(nm_dyn *d, const nm_dyn *proto, nm_error *err)
+{
+    const nm_model *m = proto->m;
+    nm_status st = nm_dyn_init(d, m, &proto->opt, err);
+    if (st != NM_OK)
+        return st;
+    size_t nl = m->nlig > 0 ? (size_t)m->nlig : 0, nm = m->nmus > 0 ? (size_t)m->nmus : 0;
+    memcpy(d->lig_active, proto->lig_active, nl);
+    memcpy(d->lig_ruptured, proto->lig_ruptured, nl);
+    memcpy(d->joint_active, proto->joint_active, sizeof d->joint_active);
+    memcpy(d->joint_preload, proto->joint_preload, sizeof d->joint_preload);
+    memcpy(d->mus_active, proto->mus_active, nm);
+    memcpy(d->mus_act, proto->mus_act, nm * sizeof *d->mus_act);
+    memcpy(d->bs, proto->bs, sizeof d->bs);
+    return NM_OK;
+}
+
 void nm_dyn_free(nm_dyn *d)
 {
     free(d->lig_length);
@@ -228,10 +245,10 @@ static void ligaments_load(nm_dyn *d)
         if (f == 0.0)
             continue;
         const nm_ligament *l = &d->m->lig[i];
-        const double *u = d->lig_work + (size_t)i * LIG_WORK;
+        const double *w = d->lig_work + (size_t)i * LIG_WORK, *u = w, *xa = w + 3, *xb = w + 6;
         double fb[3] = {-f * u[0], -f * u[1], -f * u[2]}, fa[3] = {f * u[0], f * u[1], f * u[2]};
-        nm_dyn_apply(d, l->body_b, fb, u + 6);
-        nm_dyn_apply(d, l->body_a, fa, u + 3);
+        nm_dyn_apply(d, l->body_b, fb, xb);
+        nm_dyn_apply(d, l->body_a, fa, xa);
     }
 }
 

@@ -5,6 +5,7 @@
  * synced and renamed onto it. The stages (layout.h) let a run set HDF5 up while it still loads
  * and write the record before the injury assessment is done. HDF5's own error printing is
  * switched off and its failures become nm_error values naming the file and the dataset. */
+#include <errno.h>
 #include <hdf5.h>
 #include <hdf5_hl.h>
 #include <stdio.h>
@@ -211,8 +212,10 @@ nm_status nm_timeseries_finish(nm_timeseries_file *f, nm_error *err)
     nm_atomic_file af;
     if (st == NM_OK && (st = nm_atomic_open(&af, f->path, err)) == NM_OK) {
         if (fwrite(image, 1, (size_t)n, af.fp) != (size_t)n) {
+            int e = errno;
             nm_atomic_abort(&af);
-            st = nm_error_set(err, NM_ERR_IO, f->path, 0, NULL, "write failed");
+            st = nm_error_set(err, NM_ERR_IO, f->path, 0, NULL, "cannot write %s: %s", af.tmp,
+                              strerror(e));
         } else {
             st = nm_atomic_commit(&af, err); // synced, then renamed onto the target
         }

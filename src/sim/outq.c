@@ -112,7 +112,7 @@ nm_status nm_outq_start(nm_outq **out_q, const nm_dyn *proto, nm_outq_eval_fn ev
     nm_outq *q = nm_calloc(1, sizeof *q);
     if (!q)
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
-    nm_status st = nm_dyn_init(&q->dyn, m, &proto->opt, err);
+    nm_status st = nm_dyn_init_like(&q->dyn, proto, err);
     if (st != NM_OK) {
         free(q);
         return st;
@@ -123,15 +123,6 @@ nm_status nm_outq_start(nm_outq **out_q, const nm_dyn *proto, nm_outq_eval_fn ev
         outq_free(q);
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
     }
-    // what the run set on its nm_dyn beyond the model and options (dyn.h)
-    nm_dyn *d = &q->dyn;
-    size_t nmus = m->nmus > 0 ? (size_t)m->nmus : 0;
-    memcpy(d->lig_active, proto->lig_active, q->nlig);
-    memcpy(d->joint_active, proto->joint_active, sizeof d->joint_active);
-    memcpy(d->joint_preload, proto->joint_preload, sizeof d->joint_preload);
-    memcpy(d->mus_active, proto->mus_active, nmus);
-    memcpy(d->mus_act, proto->mus_act, nmus * sizeof *d->mus_act);
-    memcpy(d->bs, proto->bs, sizeof d->bs);
     q->eval = eval;
     q->sim = sim;
     q->out = out;

@@ -19,10 +19,10 @@ typedef nm_status (*nm_outq_eval_fn)(const void *sim, nm_dyn *d, double t, nm_er
 
 typedef struct nm_outq nm_outq;
 
-/* a queue whose thread evaluates outputs in a copy of proto (its model, options, removed
- * elements, joint preloads and activations as they are now) with eval(sim, ...) and hands each
- * to out(ctx, ...). *q is NULL, with NM_OK, when no thread can be made: the caller then does
- * the work itself. */
+/* a queue whose thread evaluates outputs in a copy of proto (nm_dyn_init_like: its model,
+ * options, removed elements, joint preloads and activations as they are now) with
+ * eval(sim, ...) and hands each to out(ctx, ...). *q is NULL, with NM_OK, when no thread can
+ * be made: the caller then does the work itself. */
 nm_status nm_outq_start(nm_outq **q, const nm_dyn *proto, nm_outq_eval_fn eval, const void *sim,
                         nm_output_fn out, void *ctx, nm_error *err);
 
