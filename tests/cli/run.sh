@@ -38,7 +38,7 @@ assert len(r["model"]["sha256"]) == 64
 st = r["solver"]["stats"]
 assert all(st[k] > 0 for k in ("steps", "rhs_evals", "jac_evals", "lin_setups")), st
 assert r["simulation"]["samples"] == int(sys.argv[2]), r["simulation"]["samples"]
-tm = r["timing"] # every stage's wall time, output_s put in after the text was printed
+tm = r["timing"] # every stage's wall time, output_s set once the results writer is done
 for k in ("load_model_tables_s", "import_s", "filter_criteria_s", "kinematics_s", "simulation_s",
           "output_s"):
     assert isinstance(tm[k], (int, float)) and 0 <= tm[k] < 60, (k, tm)
@@ -141,10 +141,10 @@ for args in "--rupture progressive" "--muscles active"; do
     expect_rc 0 "$bin" run "$input" -o "$tmp/th2" --no-html --threads 2 $args
     cmp -s "$tmp/th1/timeseries.h5" "$tmp/th2/timeseries.h5" ||
         fail "--threads 1 and 2 differ ($args)"
+    [ "$args" != "--rupture progressive" ] ||
+        grep -q '"verdict":[[:space:]]*"ruptured"' "$tmp/th1/report.json" ||
+        fail "--rupture progressive: no ligament ruptured, the comparison did not cover it"
 done
-expect_rc 0 "$bin" run "$input" -o "$tmp/th1" --no-html --rupture progressive
-grep -q '"verdict":[[:space:]]*"ruptured"' "$tmp/th1/report.json" ||
-    fail "--rupture progressive: no ligament ruptured, the comparison above did not cover it"
 expect_rc 0 "$bin" run "$tmp/neckload.csv" --mode t1-neckload -o "$tmp/thn1" --threads 1
 expect_rc 0 "$bin" run "$tmp/neckload.csv" --mode t1-neckload -o "$tmp/thn2" --threads 2
 cmp -s "$tmp/thn1/timeseries.h5" "$tmp/thn2/timeseries.h5" ||

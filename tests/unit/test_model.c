@@ -875,7 +875,8 @@ static void test_sha256_known_vectors(void **state)
 }
 
 /* the two digests agree on every length from 0 to 600 bytes (every padding case and block
- * count) of pseudo-random data, and on the deck itself */
+ * count) of pseudo-random data, and on the deck itself (on a processor without the SHA
+ * extensions both are the portable C, and only the vectors above test it) */
 static void test_sha256_the_fast_and_portable_digests_agree(void **state)
 {
     (void)state;
