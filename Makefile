@@ -34,6 +34,26 @@ CPPFLAGS += -DNM_MPI
 DEB_PACKAGES += $(DEB_MPI)
 endif
 
+# PGO=1 (the default; off under SAN=1): a profile-guided build. Every object is first compiled
+# instrumented, in its own place (GCC finds a static function's counts by a key made with the
+# object's path), linked into $(BUILD)/pgo-gen/neckmon and run on a few bundled tests
+# (tools/pgo_train.sh; not the benchmark's); then compiled again with the counts beside it:
+# branches, inlining and loop unrolling as the real work takes them. No number changes (no
+# floating-point reassociation; the files of a run are the same byte for byte). A change of any
+# source makes a new profile (the objects depend on its stamp), so a rebuild compiles twice:
+# PGO=0 for quick edit-compile turns.
+PGO ?= 1
+ifneq ($(SAN),0)
+PGO := 0
+endif
+ifeq ($(PGO),gen)
+OPT += -fprofile-generate -fprofile-update=atomic
+LDFLAGS += -fprofile-generate
+else ifeq ($(PGO),1)
+PGO_STAMP := $(BUILD)/pgo.stamp
+PGO_CFLAGS := -fprofile-use -fprofile-partial-training -Wno-missing-profile
+endif
+
 PKGS := hdf5-serial matio libcjson zlib
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKGS) 2>/dev/null)
 PKG_LIBS = $(shell pkg-config --libs $(PKGS) 2>/dev/null) \
@@ -42,12 +62,20 @@ PKG_LIBS = $(shell pkg-config --libs $(PKGS) 2>/dev/null) \
 # the neckmon executable links HDF5 and matio statically when Debian ships the archives (it
 # does, in libhdf5-dev and libmatio-dev): the shared libhdf5 pulls in some 30 libraries (curl,
 # TLS, Kerberos) for drivers neckmon never uses, and loading them is half of a short run's
-# start-up (`make bench`, bench_run). Tests and benchmarks link the shared libraries.
-HDF5_A := /usr/lib/x86_64-linux-gnu/hdf5/serial
-STATIC_A := $(wildcard /usr/lib/x86_64-linux-gnu/libmatio.a $(HDF5_A)/libhdf5_hl.a $(HDF5_A)/libhdf5.a)
+# start-up (`make bench`, bench_run). HDF5's own szip, aec and zlib and SUNDIALS' CVODE come
+# from their archives too where present (libaec-dev, zlib1g-dev, libsundials-dev ship them):
+# four shared objects fewer to map and relocate, 27 page faults and some 0.6 ms fewer for
+# `neckmon --version` on this machine. Only cJSON (no archive in Debian), libm and libc stay
+# shared. Tests and benchmarks link the shared libraries.
+LIB_A := /usr/lib/x86_64-linux-gnu
+HDF5_A := $(LIB_A)/hdf5/serial
+STATIC_A := $(wildcard $(LIB_A)/libmatio.a $(HDF5_A)/libhdf5_hl.a $(HDF5_A)/libhdf5.a)
+STATIC_DEPS := $(wildcard $(LIB_A)/libsz.a $(LIB_A)/libaec.a $(LIB_A)/libz.a)
+STATIC_CVODE := $(wildcard $(LIB_A)/libsundials_cvode.a)
 ifeq ($(words $(STATIC_A)),3)
-BIN_LIBS = $(STATIC_A) $(shell pkg-config --libs libcjson zlib 2>/dev/null) -lsz -lz -ldl -lpthread \
-           -lsundials_cvode -lm
+BIN_LIBS = $(STATIC_A) $(shell pkg-config --libs libcjson 2>/dev/null) \
+           $(if $(filter 3,$(words $(STATIC_DEPS))),$(STATIC_DEPS),-lsz -lz) -ldl -lpthread \
+           $(or $(STATIC_CVODE),-lsundials_cvode) -lm
 else
 BIN_LIBS = $(LDLIBS)
 endif
@@ -74,6 +102,11 @@ VAL_BIN := $(VAL_SRC:tests/validation/%.c=$(BUILD)/tests/validation/%)
 BENCH_BIN := $(BENCH_SRC:bench/%.c=$(BUILD)/bench/%)
 FUZZ_BIN := $(FUZZ_SRC:fuzz/%.c=$(BUILD)/fuzz/%)
 
+ifeq ($(PGO),gen) # the instrumented library and executable, beside the real ones
+LIB := $(BUILD)/pgo-gen/libneckmon.a
+BIN := $(BUILD)/pgo-gen/neckmon
+endif
+
 EXAMPLE ?= dummy_inputs/isomme/NBDL_12g_1607
 OUT ?= out
 
@@ -96,9 +129,22 @@ check-test-deps: | check-deps
 # ---------------------------------------------------------------- build
 
 # the packages are checked (and installed) before anything compiles, also under make -j
-$(BUILD)/obj/%.o: %.c $(HEADERS) | check-deps
+$(BUILD)/obj/%.o: %.c $(HEADERS) $(PGO_STAMP) | check-deps
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+	$(CC) $(CPPFLAGS) $(CFLAGS) $(PGO_CFLAGS) -c $< -o $@
+
+ifeq ($(PGO),1)
+# the profile: every object compiled instrumented (-B: whatever is there), the old counts
+# cleared, the training runs (each object's counts, .gcda, land beside it); the stamp goes first
+# so that a failure half way leaves no instrumented object looking final
+$(PGO_STAMP): $(LIB_SRC) $(CLI_SRC) $(HEADERS) tools/pgo_train.sh | check-deps
+	@rm -f $@
+	@echo "== profile-guided build: an instrumented neckmon ($(BUILD)/pgo-gen), trained by tools/pgo_train.sh"
+	@$(MAKE) --no-print-directory -B PGO=gen $(BUILD)/pgo-gen/neckmon
+	@find $(BUILD)/obj -name '*.gcda' -delete
+	@tools/pgo_train.sh $(BUILD)/pgo-gen/neckmon $(BUILD)/pgo-gen/train
+	@touch $@
+endif
 
 $(LIB): $(LIB_OBJ)
 	@mkdir -p $(dir $@)

@@ -268,7 +268,7 @@ static void why_no_moment(const crit_loads *L, const neck600 *N, int have_dummy,
     if (L->unusable[0])
         snprintf(buf, n, "%.190s", L->unusable);
     else if (L->missing[0])
-        snprintf(buf, n, "missing %s", L->missing);
+        snprintf(buf, n, "missing %.180s", L->missing); // the list cut as the unusable one is
     else if (!have_dummy)
         snprintf(buf, n, "no condyle offset D for this dummy");
     else
