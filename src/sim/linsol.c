@@ -242,6 +242,36 @@ static void lu_solve(const double *a, int n, const int *piv, double *b)
     }
 }
 
+/* m systems (LU_j) x_j = b_j at once, each as lu_solve does it, step by step in turn: every b_j
+ * gets the same operations in the same order, but the m chains of dependent updates (each step
+ * waits on the one before) overlap in the processor instead of following one another */
+static void lu_solve_multi(const double *const *a, int n, const int *const *piv, double *const *b,
+                           int m)
+{
+    for (int j = 0; j < m; j++)
+        for (int k = 0; k < n; k++) {
+            double tmp = b[j][piv[j][k]];
+            b[j][piv[j][k]] = b[j][k];
+            b[j][k] = tmp;
+        }
+    for (int k = 0; k < n; k++)
+        for (int j = 0; j < m; j++) {
+            const double *col = a[j] + k * n;
+            double *bj = b[j], bk = bj[k];
+            if (bk != 0.0)
+                for (int i = k + 1; i < n; i++)
+                    bj[i] -= col[i] * bk;
+        }
+    for (int k = n - 1; k >= 0; k--)
+        for (int j = 0; j < m; j++) {
+            const double *col = a[j] + k * n;
+            double *bj = b[j], bk = bj[k] /= col[k];
+            if (bk != 0.0)
+                for (int i = 0; i < k; i++)
+                    bj[i] -= col[i] * bk;
+        }
+}
+
 // ---------------------------------------------------------------- the Schur solver
 
 typedef struct {
@@ -253,6 +283,10 @@ typedef struct {
     int *ext;      /* scratch of lu_factor, max(nu, 7) */
     double *Z;     /* nb blocks 7 x 6 */
     double *t, *w; /* scratch: nb x 7, nu */
+    double *cols;  /* scratch of the set-up: nb x 6 columns of 7 */
+    const double **ma; /* nb x 6: the matrices, pivots and right-hand sides of lu_solve_multi */
+    const int **mp;
+    double **mb;
     long last_flag;
 } schur;
 
@@ -290,23 +324,33 @@ static int schur_setup(SUNLinearSolver LS, SUNMatrix A)
     int nb = c->nb, nu = c->nu;
     if (SUNMatGetID(A) != SUNMATRIX_CUSTOM || nm_blockmat_nbody(A) != nb)
         return schur_flag(c, SUNLS_ILL_INPUT);
+    // column k of Z_b = M_xx_b^-1 (column k of M_xu_b), every body's six solved side by side
+    double (*cols)[NX] = (double(*)[NX])c->cols;
+    const double **ca = c->ma;
+    const int **cp = c->mp;
+    double **cb = c->mb;
     for (int b = 0; b < nb; b++) {
         const double *K = nm_blockmat_kin(A, b);
-        double *X = c->Mxx + NX * NX * b, *Z = c->Z + NX * NU * b;
+        double *X = c->Mxx + NX * NX * b;
         for (int i = 0; i < NX; i++)
             memcpy(X + NX * i, K + NB * i, NX * sizeof *X);
         if (lu_factor(X, NX, c->pivx + NX * b, c->ext))
             return schur_flag(c, SUNLS_LUFACT_FAIL);
         transpose(X, NX);
-        for (int k = 0; k < NU; k++) { // column k of Z = M_xx^-1 (column k of M_xu)
-            double col[NX];
+        for (int k = 0; k < NU; k++) {
+            int q = NU * b + k;
             for (int i = 0; i < NX; i++)
-                col[i] = K[NB * i + NX + k];
-            lu_solve(X, NX, c->pivx + NX * b, col);
-            for (int i = 0; i < NX; i++)
-                Z[NU * i + k] = col[i];
+                cols[q][i] = K[NB * i + NX + k];
+            ca[q] = X;
+            cp[q] = c->pivx + NX * b;
+            cb[q] = cols[q];
         }
     }
+    lu_solve_multi(ca, NX, cp, cb, NU * nb);
+    for (int b = 0; b < nb; b++)
+        for (int k = 0; k < NU; k++)
+            for (int i = 0; i < NX; i++)
+                c->Z[NX * NU * b + NU * i + k] = cols[NU * b + k][i];
     memset(c->S, 0, (size_t)nu * nu * sizeof *c->S);
     for (int bi = 0; bi < nb; bi++)
         for (int bj = 0; bj < nb; bj++) {
@@ -336,11 +380,17 @@ static int schur_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b, 
     int nb = c->nb;
     const double *bv = N_VGetArrayPointer(b);
     double *xv = N_VGetArrayPointer(x);
-    for (int j = 0; j < nb; j++) { // t_j = M_xx_j^-1 bx_j
+    const double **ta = c->ma;
+    const int **tp = c->mp;
+    double **tb = c->mb;
+    for (int j = 0; j < nb; j++) { // t_j = M_xx_j^-1 bx_j, the bodies' solves side by side
         double *t = c->t + NX * j;
         memcpy(t, bv + NB * j, NX * sizeof *t);
-        lu_solve(c->Mxx + NX * NX * j, NX, c->pivx + NX * j, t);
+        ta[j] = c->Mxx + NX * NX * j;
+        tp[j] = c->pivx + NX * j;
+        tb[j] = t;
     }
+    lu_solve_multi(ta, NX, tp, tb, nb);
     for (int i = 0; i < nb; i++) { // w = bu - M_ux t
         double *w = c->w + NU * i;
         memcpy(w, bv + NB * i + NX, NU * sizeof *w);
@@ -382,6 +432,10 @@ static void schur_content_free(schur *c)
     free(c->ext);
     free(c->Z);
     free(c->t);
+    free(c->cols);
+    free((void *)c->ma);
+    free((void *)c->mp);
+    free(c->mb);
     free(c);
 }
 
@@ -411,8 +465,13 @@ SUNLinearSolver nm_linsol_schur(int nbody, SUNContext sun)
     c->pivx = malloc(nb * NX * sizeof *c->pivx);
     c->ext = malloc((nu > NX ? nu : NX) * sizeof *c->ext);
     c->Z = malloc(nb * NX * NU * sizeof *c->Z);
+    c->cols = malloc(nb * NX * NU * sizeof *c->cols);
+    c->ma = malloc(nb * NU * sizeof *c->ma);
+    c->mp = malloc(nb * NU * sizeof *c->mp);
+    c->mb = malloc(nb * NU * sizeof *c->mb);
     c->t = malloc((nb * NX + nu) * sizeof *c->t);
-    SUNLinearSolver S = (c->S && c->piv && c->Mxx && c->pivx && c->ext && c->Z && c->t)
+    SUNLinearSolver S = (c->S && c->piv && c->Mxx && c->pivx && c->ext && c->Z && c->t &&
+                         c->cols && c->ma && c->mp && c->mb)
                             ? SUNLinSolNewEmpty(sun) : NULL;
     if (!S) {
         schur_content_free(c);

@@ -31,14 +31,20 @@ struct nm_sim {
     nm_frame_fn frame;
     void *frame_ctx;
     const nm_activation *act; /* muscle activation a(t); NULL: every activation 0 */
-    /* watched strain levels: the caller's n_watch, then every ligament's e_fail */
+    /* watched strain levels: the caller's n_watch, then every ligament's e_fail. CVODE sees one
+     * root function per ligament, its strain less its lowest level not crossed yet (upward
+     * crossings: the levels are crossed in increasing order), so its root finding costs a
+     * quarter of one function per level */
     int n_watch, n_roots;
-    int *root_lig, *root_dir, *root_info;
+    int *root_lig, *root_dir, *root_info; /* n_roots; dir and info: one per ligament */
     double *root_level, *root_time; /* n_roots; root_time[n_watch + i] is ligament i's rupture */
     unsigned char *root_done;
     double *root_strain;    /* nlig: a root evaluation's strains, each ligament's once */
     int *root_pending;      /* nlig: each ligament's watched levels not crossed yet (a
                                ligament whose levels are all crossed is not measured again) */
+    int *root_order;        /* n_roots: the levels ligament by ligament, each's ascending */
+    int *root_first;        /* nlig + 1: ligament i's levels are root_order[first[i] .. first[i+1]) */
+    int *root_next;         /* nlig: the position in root_order of i's next level to cross */
     long root_returns;
     nm_sim_stats before; /* the counters of integrations before a restart (CVodeReInit zeroes them) */
     int nfree, free_body[NM_NBODY], slot[NM_NBODY]; /* slot: state offset of a free body, -1 if prescribed */
@@ -152,6 +158,7 @@ void nm_sim_free(nm_sim *s)
     free(s->root_lig);
     free(s->root_strain);
     free(s->root_pending);
+    free(s->root_order);
     if (s->sun)
         SUNContext_Free(&s->sun);
     nm_dyn_free(&s->dyn);
@@ -474,16 +481,22 @@ nm_status nm_sim_watch_strains(nm_sim *s, size_t n, const int *lig, const double
     char *mem = nm_calloc(1, ints + dbl + nr + 1);
     double *rs = nm_calloc((size_t)nl + 1, sizeof *rs);
     int *rp = nm_calloc((size_t)nl + 1, sizeof *rp);
-    if (!mem || !rs || !rp) {
+    int *ro = nm_calloc(nr + 2 * (size_t)nl + 2, sizeof *ro);
+    if (!mem || !rs || !rp || !ro) {
         free(mem);
         free(rs);
         free(rp);
+        free(ro);
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
     }
     free(s->root_strain);
     s->root_strain = rs;
     free(s->root_pending);
     s->root_pending = rp;
+    free(s->root_order);
+    s->root_order = ro;
+    s->root_first = ro + nr;
+    s->root_next = s->root_first + nl + 1;
     free(s->root_lig);
     s->root_lig = (int *)mem;
     s->root_dir = s->root_lig + nr;
@@ -497,9 +510,21 @@ nm_status nm_sim_watch_strains(nm_sim *s, size_t n, const int *lig, const double
         int i = w < n ? lig[w] : (int)(w - n);
         s->root_lig[w] = i;
         s->root_level[w] = w < n ? strain[w] : s->m->lig[i].e_fail;
-        s->root_dir[w] = 1; // upward crossings only
         s->root_time[w] = NAN;
+        s->root_first[i + 1]++;
     }
+    for (int i = 0; i < nl; i++) {
+        s->root_first[i + 1] += s->root_first[i];
+        s->root_dir[i] = 1; // upward crossings only
+    }
+    for (size_t w = 0; w < nr; w++) { // each ligament's levels in ascending order (ties by w)
+        int i = s->root_lig[w], k = s->root_first[i] + s->root_next[i]++;
+        for (; k > s->root_first[i] && s->root_level[s->root_order[k - 1]] > s->root_level[w]; k--)
+            s->root_order[k] = s->root_order[k - 1];
+        s->root_order[k] = (int)w;
+    }
+    for (int i = 0; i < nl; i++)
+        s->root_next[i] = s->root_first[i];
     return NM_OK;
 }
 
@@ -513,9 +538,10 @@ const double *nm_sim_rupture_times(const nm_sim *s)
     return s->root_time ? s->root_time + s->n_watch : NULL;
 }
 
-/* CVODE's root functions: the strain of each watched ligament minus its level, from the
- * attachment points' positions alone (free bodies from y, prescribed ones from their motion;
- * dyn's element state is left alone); 1 once crossed, so only the first crossing counts */
+/* CVODE's root functions: the strain of each ligament minus its next level, from the attachment
+ * points' positions alone (free bodies from y, prescribed ones from their motion; dyn's element
+ * state is left alone); 1 once every level is crossed. After a root return CVODE evaluates them
+ * afresh where it stopped, so a function's move to its next level is no crossing */
 static int roots(sunrealtype t, N_Vector y, sunrealtype *g, void *user)
 {
     nm_sim *s = user;
@@ -552,11 +578,10 @@ static int roots(sunrealtype t, N_Vector y, sunrealtype *g, void *user)
         v3_sub(xb, xa, d);
         s->root_strain[i] = (v3_norm(d) - l->l0) / l->l0;
     }
-    for (int w = 0; w < s->n_roots; w++) {
-        int i = s->root_lig[w];
-        g[w] = s->root_done[w] || !s->dyn.lig_active[i] ? 1.0
-                                                         : s->root_strain[i] - s->root_level[w];
-    }
+    for (int i = 0; i < s->m->nlig; i++)
+        g[i] = !s->dyn.lig_active[i] || !s->root_pending[i]
+                   ? 1.0
+                   : s->root_strain[i] - s->root_level[s->root_order[s->root_next[i]]];
     return 0;
 }
 
@@ -568,16 +593,20 @@ static nm_status take_roots(nm_sim *s, double tr, nm_error *err)
     if (CVodeGetRootInfo(s->cvode, s->root_info) != CV_SUCCESS)
         return nm_error_set(err, NM_ERR_SOLVER, NULL, 0, NULL, "CVodeGetRootInfo failed");
     int restart = 0;
-    for (int w = 0; w < s->n_roots; w++) {
-        if (s->root_info[w] <= 0 || s->root_done[w])
+    for (int i = 0; i < s->m->nlig; i++) {
+        if (s->root_info[i] <= 0 || !s->root_pending[i])
             continue;
-        s->root_done[w] = 1;
-        s->root_time[w] = tr;
-        int i = s->root_lig[w];
-        s->root_pending[i]--;
-        if (w >= s->n_watch && !s->dyn.lig_ruptured[i]) {
-            s->dyn.lig_ruptured[i] = 1;
-            restart |= s->dyn.opt.progressive_rupture;
+        // the level crossed, and any other of the ligament's at the same strain
+        double level = s->root_level[s->root_order[s->root_next[i]]];
+        while (s->root_pending[i] && s->root_level[s->root_order[s->root_next[i]]] <= level) {
+            int w = s->root_order[s->root_next[i]++];
+            s->root_done[w] = 1;
+            s->root_time[w] = tr;
+            s->root_pending[i]--;
+            if (w >= s->n_watch && !s->dyn.lig_ruptured[i]) {
+                s->dyn.lig_ruptured[i] = 1;
+                restart |= s->dyn.opt.progressive_rupture;
+            }
         }
     }
     if (restart) { // the counters so far (nm_sim_get_stats adds the earlier ones)
@@ -670,7 +699,7 @@ static nm_status solver_init(nm_sim *s, nm_error *err)
     CHECK(CVodeSVtolerances(s->cvode, s->opt.rtol, s->atol), "CVodeSVtolerances");
     CHECK(CVodeSetMaxNumSteps(s->cvode, s->opt.max_steps), "CVodeSetMaxNumSteps");
     if (s->n_roots > 0) {
-        CHECK(CVodeRootInit(s->cvode, s->n_roots, roots), "CVodeRootInit");
+        CHECK(CVodeRootInit(s->cvode, s->m->nlig, roots), "CVodeRootInit");
         CHECK(CVodeSetRootDirection(s->cvode, s->root_dir), "CVodeSetRootDirection");
         CHECK(CVodeSetNoInactiveRootWarn(s->cvode), "CVodeSetNoInactiveRootWarn");
     }
@@ -761,6 +790,8 @@ nm_status nm_sim_reset(nm_sim *s, double t0, nm_error *err)
         s->root_time[w] = NAN;
         s->root_pending[s->root_lig[w]]++;
     }
+    for (int i = 0; s->n_roots && i < s->m->nlig; i++)
+        s->root_next[i] = s->root_first[i];
     nm_status st = evaluate(s, t0, err); // prescribed bodies at t0
     if (st != NM_OK)
         return st;

@@ -72,67 +72,110 @@ static int body_index(const nm_model *m, const char *name)
     return -1;
 }
 
-static void test_first_crossing_lands_on_the_analytic_instant(void **state)
+/* the levels each[0 .. k) (NAN: the ligament's own e_fail) for every C2-C3 ligament, into lig
+ * and level (room for 128); their count */
+static size_t c2c3_levels(const nm_model *m, const double *each, int k, int *lig, double *level)
 {
-    (void)state;
-    nm_model *m;
-    nm_error err;
-    nm_assert_ok(nm_model_load("neckmodel/male50.json", &m, &err), &err);
     int c2 = body_index(m, "C2"), c3 = body_index(m, "C3");
-    lift lf = {m, c2};
-    // every C2-C3 ligament at two levels: 2 % and 5 %
-    int lig[64];
-    double level[64];
     size_t n = 0;
-    for (int i = 0; i < m->nlig && n + 2 <= 64; i++)
-        if (m->lig[i].body_a == c3 && m->lig[i].body_b == c2) {
-            lig[n] = i;
-            level[n++] = 0.02;
-            lig[n] = i;
-            level[n++] = 0.05;
-        }
-    assert_true(n >= 8);
+    for (int i = 0; i < m->nlig && n + (size_t)k <= 128; i++)
+        if (m->lig[i].body_a == c3 && m->lig[i].body_b == c2)
+            for (int j = 0; j < k; j++) {
+                lig[n] = i;
+                level[n++] = isnan(each[j]) ? m->lig[i].e_fail : each[j];
+            }
+    return n;
+}
+
+// the lift of lf->body for 20 ms, the bodies below it held, with the n strain levels watched
+static nm_sim *lift_run(const nm_model *m, lift *lf, size_t n, const int *lig, const double *level)
+{
+    nm_error err;
     nm_sim *s;
     nm_sim_options o = nm_sim_defaults();
     nm_assert_ok(nm_sim_create(m, &o, &s, &err), &err);
+    int up = lf->body;
     for (int b = 0; b < NM_NBODY; b++)
-        if (b != c2 && (b == NM_BODY_T1 || m->body[b].com0[2] > m->body[c2].com0[2]))
-            nm_sim_fix(s, b); // T1 .. C3 held
-    nm_sim_prescribe(s, c2, (nm_motion){lift_motion, &lf});
+        if (b != up && (b == NM_BODY_T1 || m->body[b].com0[2] > m->body[up].com0[2]))
+            nm_sim_fix(s, b); // T1 .. the body below held
+    nm_sim_prescribe(s, up, (nm_motion){lift_motion, lf});
     nm_assert_ok(nm_sim_watch_strains(s, n, lig, level, &err), &err);
     double t_out[21];
     for (int k = 0; k < 21; k++)
         t_out[k] = 0.001 * k;
     nm_assert_ok(nm_sim_reset(s, 0, &err), &err);
     nm_assert_ok(nm_sim_run(s, t_out, 21, NULL, NULL, &err), &err);
+    return s;
+}
+
+/* C2 lifted with the levels each[0 .. k) (NAN: e_fail) watched on every C2-C3 ligament: every
+ * crossing and every failure lands on its analytic instant, and a level at e_fail on the
+ * rupture's own. Counts the crossings, failures and levels at e_fail checked */
+static void check_levels(const double *each, int k, int *crossed, int *failed, int *at_fail)
+{
+    nm_model *m;
+    nm_error err;
+    nm_assert_ok(nm_model_load("neckmodel/male50.json", &m, &err), &err);
+    int c2 = body_index(m, "C2");
+    lift lf = {m, c2};
+    int lig[128];
+    double level[128];
+    size_t n = c2c3_levels(m, each, k, lig, level);
+    assert_true(n >= 4 * (size_t)k);
+    nm_sim *s = lift_run(m, &lf, n, lig, level);
     const double *tc = nm_sim_crossing_times(s), *tr = nm_sim_rupture_times(s);
-    int crossed = 0, failed = 0;
+    *crossed = *failed = *at_fail = 0;
     for (size_t w = 0; w < n; w++) {
         double ta = crossing(m, lig[w], c2, level[w]);
         if (isnan(ta)) {
             assert_true(isnan(tc[w]));
-            continue;
+        } else {
+            nm_assert_near(tc[w], ta, 1e-9);
+            ++*crossed;
+            if (isnan(each[w % (size_t)k])) { // the level at e_fail: the rupture's instant
+                assert_true(tr[lig[w]] == tc[w]);
+                ++*at_fail;
+            }
         }
-        nm_assert_near(tc[w], ta, 1e-9);
-        crossed++;
-        if (w % 2 == 0) { // each ligament once: its failure strain, watched always
+        if (w % (size_t)k == 0) { // each ligament once: its failure strain, watched always
             double tf = crossing(m, lig[w], c2, m->lig[lig[w]].e_fail);
             if (isnan(tf)) {
                 assert_true(isnan(tr[lig[w]]));
             } else {
                 nm_assert_near(tr[lig[w]], tf, 1e-9);
-                failed++;
+                ++*failed;
             }
         }
     }
-    assert_true(crossed >= 4); // the test has crossings to check
-    print_message("C2 lifted 10 mm: %d crossings and %d failure instants checked\n", crossed, failed);
     nm_sim_stats st;
     nm_sim_get_stats(s, &st);
     assert_true(st.root_returns >= 1);
     assert_true(st.root_evals > st.steps);
     nm_sim_free(s);
     nm_model_free(m);
+}
+
+static void test_first_crossing_lands_on_the_analytic_instant(void **state)
+{
+    (void)state;
+    static const double each[2] = {0.02, 0.05}; // every C2-C3 ligament at two levels
+    int crossed, failed, at_fail;
+    check_levels(each, 2, &crossed, &failed, &at_fail);
+    assert_true(crossed >= 4); // the test has crossings to check
+    print_message("C2 lifted 10 mm: %d crossings and %d failure instants checked\n", crossed, failed);
+}
+
+/* the solver watches a ligament's levels one at a time, lowest first: levels given in any order,
+ * two at one strain, and a level at the failure strain itself each land on their own instant */
+static void test_levels_in_any_order_and_ties_land_on_their_instants(void **state)
+{
+    (void)state;
+    static const double each[4] = {0.05, 0.02, 0.02, NAN}; // descending, a tie, e_fail
+    int crossed, failed, at_fail;
+    check_levels(each, 4, &crossed, &failed, &at_fail);
+    assert_true(crossed >= 12 && at_fail >= 2);
+    print_message("levels out of order and tied: %d crossings, %d at the failure instant\n",
+                  crossed, at_fail);
 }
 
 // a 30 g frontal half-sine: strong enough to fail ligaments of the passive neck
@@ -215,6 +258,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_first_crossing_lands_on_the_analytic_instant),
+        cmocka_unit_test(test_levels_in_any_order_and_ties_land_on_their_instants),
         cmocka_unit_test(test_progressive_rupture_drops_the_force_and_changes_the_motion),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
