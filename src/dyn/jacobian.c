@@ -605,20 +605,21 @@ static void body_rows(const nm_dyn *d, int i, int j, pairblk *P, double Y[6][12]
 {
     const nm_body *bd = &d->m->body[i];
     const double *R = d->R[i];
-    double Tx[9];
+    double Tx[9], tw[3][12]; // tw: the torque rows (and R^T's own variation), column by column
     skew(d->T[i], Tx);
-    for (int c = 0; c < 12; c++) {
-        double tw[3];
-        for (int k = 0; k < 3; k++) {
+    memcpy(tw, (*P)[3], sizeof tw);
+    if (i == j)
+        for (int k = 0; k < 3; k++)
+            for (int m = 0; m < 3; m++)
+                tw[k][XP + m] += Tx[3 * k + m];
+    // row by row along the columns, so that the divisions go two at a time
+    for (int k = 0; k < 3; k++)
+        for (int c = 0; c < 12; c++)
             Y[k][c] = (*P)[k][c] / bd->mass;
-            tw[k] = (*P)[3 + k][c];
-        }
-        if (i == j && c >= XP && c < XP + 3)
-            for (int k = 0; k < 3; k++)
-                tw[k] += Tx[3 * k + c - XP];
-        for (int k = 0; k < 3; k++) // R^T tw / I_k
-            Y[3 + k][c] = (R[k] * tw[0] + R[3 + k] * tw[1] + R[6 + k] * tw[2]) / bd->inertia[k];
-    }
+    for (int k = 0; k < 3; k++) // R^T tw / I_k
+        for (int c = 0; c < 12; c++)
+            Y[3 + k][c] = (R[k] * tw[0][c] + R[3 + k] * tw[1][c] + R[6 + k] * tw[2][c]) /
+                          bd->inertia[k];
     if (i != j)
         return;
     // d(w x I w)/dw = [w]x I - [I w]x

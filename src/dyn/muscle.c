@@ -79,13 +79,16 @@ double nm_muscle_tension_d(const nm_muscle_law *law, const nm_muscle *mu, double
     return tension(law, mu, l, v, a, dt_dl, dt_dv);
 }
 
-/* Every muscle's loads, in three passes over the muscles: each path's length, rate and segment
- * directions; the tensions; the pulls on the bodies. The passes carry no dependence from one
- * muscle to the next, so the processor overlaps the square roots and divisions of many muscles
- * (one muscle at a time, each waited on its own chain of them); the pulls are added in the same
- * order as before, so F and T are the same to the last bit. Scratch: d->mus_work, per muscle
- * NM_MUSCLE_MAXPTS segment directions and point arms. */
-#define WORK_PER_MUSCLE (2 * NM_MUSCLE_MAXPTS * 3)
+/* Every muscle's loads, in passes over the muscles: each path's points and segments; each
+ * path's length, rate and segment directions; the tensions; the pulls on the bodies. The passes
+ * carry no dependence from one muscle to the next, so the processor overlaps the square roots
+ * and divisions of many muscles (one muscle at a time, each waited on its own chain of them);
+ * every number is made by the same operations in the same order as one muscle at a time would,
+ * so F and T are the same to the last bit. Scratch: d->mus_work, per muscle NM_MUSCLE_MAXPTS
+ * segment directions and point arms, then SEG_WORK numbers per segment (its vector, its rate
+ * of change and its squared length). */
+#define SEG_WORK 7
+#define WORK_PER_MUSCLE (2 * NM_MUSCLE_MAXPTS * 3 + NM_MUSCLE_MAXPTS * SEG_WORK)
 
 // the ends of segments between two bodies (the points that move against their neighbours)
 static int point_moves(const nm_muscle *mu, int k)
@@ -93,24 +96,37 @@ static int point_moves(const nm_muscle *mu, int k)
     return (k > 0 && mu->seg_len0[k - 1] == 0.0) || (k + 1 < mu->npts && mu->seg_len0[k] == 0.0);
 }
 
-// muscle i's path length and lengthening rate, its segments' directions u and points' arms
-static void muscle_path(nm_dyn *d, int i, double (*u)[3], double (*arm)[3])
+// muscle i's points' arms and, for each segment between two bodies, its vector, rate and
+// squared length (into sw, SEG_WORK a segment)
+static void muscle_segments(nm_dyn *d, int i, double (*arm)[3], double *sw)
 {
     const nm_muscle *mu = &d->m->mus[i];
     double x[NM_MUSCLE_MAXPTS][3], xd[NM_MUSCLE_MAXPTS][3];
     for (int k = 0; k < mu->npts; k++)
         if (point_moves(mu, k))
             nm_dyn_point_state(d, mu->body[k], mu->p[k], x[k], xd[k], arm[k]);
+    for (int k = 0; k + 1 < mu->npts; k++) {
+        if (mu->seg_len0[k] > 0.0)
+            continue;
+        double *s = sw + SEG_WORK * k, *sd = s + 3;
+        v3_sub(x[k + 1], x[k], s);
+        v3_sub(xd[k + 1], xd[k], sd);
+        s[6] = v3_dot(s, s);
+    }
+}
+
+// muscle i's path length and lengthening rate, and its segments' directions u
+static void muscle_path(nm_dyn *d, int i, double (*u)[3], const double *sw)
+{
+    const nm_muscle *mu = &d->m->mus[i];
     double len = 0.0, rate = 0.0;
     for (int k = 0; k + 1 < mu->npts; k++) {
         if (mu->seg_len0[k] > 0.0) { // both ends on one body: a constant length, no rate
             len += mu->seg_len0[k];
             continue;
         }
-        double s[3], sd[3];
-        v3_sub(x[k + 1], x[k], s);
-        v3_sub(xd[k + 1], xd[k], sd);
-        double ls = v3_norm(s), il = 1.0 / ls;
+        const double *s = sw + SEG_WORK * k, *sd = s + 3;
+        double ls = sqrt(s[6]), il = 1.0 / ls;
         for (int c = 0; c < 3; c++)
             u[k][c] = s[c] * il;
         len += ls;
@@ -146,7 +162,13 @@ void nm_dyn_muscles_load(nm_dyn *d)
     for (int i = 0; i < n; i++) {
         double *w = d->mus_work + (size_t)i * WORK_PER_MUSCLE;
         if (d->mus_active[i]) // removed, or no muscles in this run: nothing to compute
-            muscle_path(d, i, (double(*)[3])w, (double(*)[3])(w + 3 * NM_MUSCLE_MAXPTS));
+            muscle_segments(d, i, (double(*)[3])(w + 3 * NM_MUSCLE_MAXPTS),
+                            w + 6 * NM_MUSCLE_MAXPTS);
+    }
+    for (int i = 0; i < n; i++) {
+        double *w = d->mus_work + (size_t)i * WORK_PER_MUSCLE;
+        if (d->mus_active[i])
+            muscle_path(d, i, (double(*)[3])w, w + 6 * NM_MUSCLE_MAXPTS);
         else
             d->mus_length[i] = d->mus_rate[i] = 0.0;
     }
