@@ -676,9 +676,11 @@ void nm_dyn_jacobian(const nm_dyn *d, unsigned free_mask, double quat_gain, nm_d
         for (int k = 0; d->mus_active[i] && k < d->m->mus[i].npts; k++)
             for (int l = 0; l < d->m->mus[i].npts; l++)
                 J->coupled[d->m->mus[i].body[k]][d->m->mus[i].body[l]] = 1;
-    for (int i = 0; i < NM_NBODY; i++)
-        for (int j = 0; j < NM_NBODY; j++)
-            if (i == j || J->coupled[i][j])
+    for (int i = 0; i < NM_NBODY; i++) // a pair of free bodies the caller does not store is
+        for (int j = 0; j < NM_NBODY; j++) // not made (only muscles join such pairs)
+            if (i == j || (J->coupled[i][j] &&
+                           !(J->want && (free_mask >> i) & (free_mask >> j) & 1u &&
+                             !J->want[NM_NBODY * i + j])))
                 memset(J->work[i][j], 0, sizeof J->work[i][j]);
     for (int j = 0; j < NM_NJOINT; j++)
         if (d->joint_active[j])
