@@ -4,7 +4,7 @@
  * waits for, process start-up and library loading included), and prints the median wall time
  * and the median of each stage neckmon reports in report.json "timing" (import, filter and
  * criteria, kinematics, simulation, output; loading the model deck and tables before them), with the solver's statistics of the last run.
- * Usage: bench_run [INPUT] [REPEATS] [NECKMON] */
+ * Usage: bench_run [INPUT] [REPEATS] [NECKMON] [--threads N] (passed on to the run) */
 #include <cjson/cJSON.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -41,6 +41,8 @@ static double median(double *v, int n)
 }
 
 // one run as a child process; wall seconds, or -1
+static const char *threads; /* --threads N for the runs, or NULL */
+
 static double run_once(const char *bin, const char *input, const char *dir)
 {
     double t0 = now();
@@ -48,7 +50,10 @@ static double run_once(const char *bin, const char *input, const char *dir)
     if (pid < 0)
         return -1;
     if (pid == 0) {
-        execl(bin, bin, "run", input, "-o", dir, "--quiet", (char *)NULL);
+        if (threads)
+            execl(bin, bin, "run", input, "-o", dir, "--quiet", "--threads", threads, (char *)NULL);
+        else
+            execl(bin, bin, "run", input, "-o", dir, "--quiet", (char *)NULL);
         _exit(127);
     }
     int status;
@@ -62,6 +67,8 @@ int main(int argc, char **argv)
     const char *input = argc > 1 ? argv[1] : "dummy_inputs/isomme/NBDL_12g_1607";
     int rep = argc > 2 ? atoi(argv[2]) : 31;
     const char *bin = argc > 3 ? argv[3] : "build/neckmon";
+    if (argc > 5 && strcmp(argv[4], "--threads") == 0)
+        threads = argv[5];
     if (rep < 1 || rep > MAXREP)
         rep = 31;
     char dir[] = "/tmp/nm_bench_run_XXXXXX", report[64];
