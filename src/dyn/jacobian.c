@@ -679,7 +679,7 @@ void nm_dyn_jacobian(const nm_dyn *d, unsigned free_mask, double quat_gain, nm_d
     for (int i = 0; i < NM_NBODY; i++) // a pair of free bodies the caller does not store is
         for (int j = 0; j < NM_NBODY; j++) // not made (only muscles join such pairs)
             if (i == j || (J->coupled[i][j] &&
-                           !(J->want && (free_mask >> i) & (free_mask >> j) & 1u &&
+                           !(J->want && ((free_mask >> i) & (free_mask >> j) & 1u) &&
                              !J->want[NM_NBODY * i + j])))
                 memset(J->work[i][j], 0, sizeof J->work[i][j]);
     for (int j = 0; j < NM_NJOINT; j++)

@@ -217,34 +217,11 @@ static void transpose(double *a, int n)
         }
 }
 
-/* solve (LU) x = b in place with the factors stored column-major: column by column, each
- * update a contiguous axpy (no chain of sums) */
-static void lu_solve(const double *a, int n, const int *piv, double *b)
-{
-    for (int k = 0; k < n; k++) {
-        double tmp = b[piv[k]];
-        b[piv[k]] = b[k];
-        b[k] = tmp;
-    }
-    for (int k = 0; k < n; k++) {
-        const double *col = a + k * n;
-        double bk = b[k];
-        if (bk != 0.0)
-            for (int i = k + 1; i < n; i++)
-                b[i] -= col[i] * bk;
-    }
-    for (int k = n - 1; k >= 0; k--) {
-        const double *col = a + k * n;
-        double bk = b[k] /= col[k];
-        if (bk != 0.0)
-            for (int i = 0; i < k; i++)
-                b[i] -= col[i] * bk;
-    }
-}
-
-/* m systems (LU_j) x_j = b_j at once, each as lu_solve does it, step by step in turn: every b_j
- * gets the same operations in the same order, but the m chains of dependent updates (each step
- * waits on the one before) overlap in the processor instead of following one another */
+/* solve (LU_j) x_j = b_j in place for m systems, the factors stored column-major: column by
+ * column, each update a contiguous axpy (no chain of sums). The m systems go step by step in
+ * turn: every b_j gets the same operations in the same order as alone, but their m chains of
+ * dependent updates (each step waits on the one before) overlap in the processor instead of
+ * following one another */
 static void lu_solve_multi(const double *const *a, int n, const int *const *piv, double *const *b,
                            int m)
 {
@@ -270,6 +247,12 @@ static void lu_solve_multi(const double *const *a, int n, const int *const *piv,
                 for (int i = 0; i < k; i++)
                     bj[i] -= col[i] * bk;
         }
+}
+
+// one system
+static void lu_solve(const double *a, int n, const int *piv, double *b)
+{
+    lu_solve_multi(&a, n, &piv, &b, 1);
 }
 
 // ---------------------------------------------------------------- the Schur solver

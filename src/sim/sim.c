@@ -33,12 +33,11 @@ struct nm_sim {
     const nm_activation *act; /* muscle activation a(t); NULL: every activation 0 */
     /* watched strain levels: the caller's n_watch, then every ligament's e_fail. CVODE sees one
      * root function per ligament, its strain less its lowest level not crossed yet (upward
-     * crossings: the levels are crossed in increasing order), so its root finding costs a
-     * quarter of one function per level */
+     * crossings: a ligament's levels are crossed in increasing order), so that its root search
+     * runs over the ligaments, not over every level */
     int n_watch, n_roots;
     int *root_lig, *root_dir, *root_info; /* n_roots; dir and info: one per ligament */
     double *root_level, *root_time; /* n_roots; root_time[n_watch + i] is ligament i's rupture */
-    unsigned char *root_done;
     double *root_strain;    /* nlig: a root evaluation's strains, each ligament's once */
     int *root_pending;      /* nlig: each ligament's watched levels not crossed yet (a
                                ligament whose levels are all crossed is not measured again) */
@@ -475,10 +474,10 @@ nm_status nm_sim_watch_strains(nm_sim *s, size_t n, const int *lig, const double
             return nm_error_set(err, NM_ERR_USAGE, NULL, 0, NULL, "strain level %zu: ligament %d "
                                 "of %d, strain %g", w, lig[w], nl, strain[w]);
     size_t nr = n + (size_t)nl;
-    // one block: lig, dir, info (ints), level, time (doubles), done (bytes)
+    // one block: lig, dir, info (ints), level, time (doubles)
     size_t ints = 3 * nr * sizeof(int), dbl = 2 * nr * sizeof(double);
     ints = (ints + sizeof(double) - 1) / sizeof(double) * sizeof(double);
-    char *mem = nm_calloc(1, ints + dbl + nr + 1);
+    char *mem = nm_calloc(1, ints + dbl);
     double *rs = nm_calloc((size_t)nl + 1, sizeof *rs);
     int *rp = nm_calloc((size_t)nl + 1, sizeof *rp);
     int *ro = nm_calloc(nr + 2 * (size_t)nl + 2, sizeof *ro);
@@ -503,7 +502,6 @@ nm_status nm_sim_watch_strains(nm_sim *s, size_t n, const int *lig, const double
     s->root_info = s->root_dir + nr;
     s->root_level = (double *)(mem + ints);
     s->root_time = s->root_level + nr;
-    s->root_done = (unsigned char *)(s->root_time + nr);
     s->n_watch = (int)n;
     s->n_roots = (int)nr;
     for (size_t w = 0; w < nr; w++) {
@@ -600,7 +598,6 @@ static nm_status take_roots(nm_sim *s, double tr, nm_error *err)
         double level = s->root_level[s->root_order[s->root_next[i]]];
         while (s->root_pending[i] && s->root_level[s->root_order[s->root_next[i]]] <= level) {
             int w = s->root_order[s->root_next[i]++];
-            s->root_done[w] = 1;
             s->root_time[w] = tr;
             s->root_pending[i]--;
             if (w >= s->n_watch && !s->dyn.lig_ruptured[i]) {
@@ -786,7 +783,6 @@ nm_status nm_sim_reset(nm_sim *s, double t0, nm_error *err)
     if (s->n_roots)
         memset(s->root_pending, 0, (size_t)s->m->nlig * sizeof *s->root_pending);
     for (int w = 0; w < s->n_roots; w++) {
-        s->root_done[w] = 0;
         s->root_time[w] = NAN;
         s->root_pending[s->root_lig[w]]++;
     }
