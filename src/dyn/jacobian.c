@@ -138,10 +138,16 @@ static void omega_lin(const nm_dyn *d, int b, const double omega[3], int side, l
 
 // ---------------------------------------------------------------- accumulation per body pair
 
-// body[i]'s force (row 0) or torque (row 3) gains s * dl (both sides' columns)
-static void scatter(nm_dyn_jac *J, const int body[2], int i, int row, double s, lin dl)
+// body[i]'s force (row 0) or torque (row 3) gains s * dl (both sides' columns); a prescribed
+// body's rows and columns (free_mask) are not needed and not made
+static void scatter(nm_dyn_jac *J, unsigned free_mask, const int body[2], int i, int row,
+                    double s, lin dl)
 {
+    if (!((free_mask >> body[i]) & 1u))
+        return;
     for (int side = 0; side < 2; side++) {
+        if (!((free_mask >> body[side]) & 1u))
+            continue;
         pairblk *P = &J->work[body[i]][body[side]];
         for (int k = 0; k < 3; k++)
             for (int c = 0; c < 12; c++)
@@ -160,9 +166,9 @@ static void scatter(nm_dyn_jac *J, const int body[2], int i, int row, double s, 
  *   rho = (g, -(g x a + f_v u x (w x a)), f_v u, -f_v R^T (u x a)).
  * The torques a x F: d(a x F) = a x dF + [F]x [a]x dphi of the arm's own body. */
 static void line_jac(const nm_dyn *d, const int body[2], const point pt[2], double f, double f_len,
-                     double f_rate, nm_dyn_jac *J);
+                     double f_rate, unsigned free_mask, nm_dyn_jac *J);
 
-static void ligament_jac(const nm_dyn *d, int i, nm_dyn_jac *J)
+static void ligament_jac(const nm_dyn *d, int i, unsigned free_mask, nm_dyn_jac *J)
 {
     const nm_ligament *l = &d->m->lig[i];
     if (!d->lig_active[i])
@@ -180,13 +186,13 @@ static void ligament_jac(const nm_dyn *d, int i, nm_dyn_jac *J)
     double f = nm_ligament_tension_d(l, e, rate, &d->opt, d->lig_ruptured[i], &fe, &fv);
     if (f == 0.0)
         return;
-    line_jac(d, body, pt, f, fe / l->l0, fv, J);
+    line_jac(d, body, pt, f, fe / l->l0, fv, free_mask, J);
 }
 
 /* one line element between the points pt of two bodies with tension f, df/dlength f_len and
  * df/drate f_rate (the block comment above ligament_jac) */
 static void line_jac(const nm_dyn *d, const int body[2], const point pt[2], double f, double f_len,
-                     double f_rate, nm_dyn_jac *J)
+                     double f_rate, unsigned free_mask, nm_dyn_jac *J)
 {
     double s[3], sd[3];
     v3_sub(pt[1].x, pt[0].x, s);
@@ -199,7 +205,9 @@ static void line_jac(const nm_dyn *d, const int body[2], const point pt[2], doub
         g[k] = (f_len - alpha) * u[k] + fv / len * (sd[k] - rate * u[k]);
         F[k] = f * u[k];
     }
-    for (int x = 0; x < 2; x++) { // the end whose body varies
+    for (int x = 0; x < 2; x++) { // the end whose body varies (a prescribed one's columns unused)
+        if (!((free_mask >> body[x]) & 1u))
+            continue;
         const point *p = &pt[x];
         double sgn = x ? 1.0 : -1.0, oa[3], c[3], h[3], ua[3], k[3], rho[12];
         v3_cross(p->omega, p->arm, oa);
@@ -223,6 +231,8 @@ static void line_jac(const nm_dyn *d, const int body[2], const point pt[2], doub
                 D[r][cc] = sgn * (D[r][cc] + u[r] * rho[cc]);
         }
         for (int y = 0; y < 2; y++) { // the end whose body is loaded: +F on a, -F on b
+            if (!((free_mask >> body[y]) & 1u))
+                continue; // a prescribed body's rows
             double sy = y ? -1.0 : 1.0, tc[3];
             const double *a = pt[y].arm;
             pairblk *P = &J->work[body[y]][body[x]];
@@ -456,7 +466,7 @@ static void lin_add_diag(lin out, double s, const double k[3], lin in)
 /* the 6-DOF bushing of joint_load (dyn.c), linearised: side 0 the lower body, 1 the upper. With
  * A = R_lo Ry, a variation gives d(A^T x) = A^T (dx + [x]x dphi_lo) and
  * d(A y) = A dy - [A y]x dphi_lo */
-static void joint_jac(const nm_dyn *d, int j, nm_dyn_jac *J)
+static void joint_jac(const nm_dyn *d, int j, unsigned free_mask, nm_dyn_jac *J)
 {
     const nm_joint *jt = &d->m->joint[j];
     int lo = jt->lower, up = jt->upper, body[2] = {lo, up};
@@ -565,10 +575,10 @@ static void joint_jac(const nm_dyn *d, int j, nm_dyn_jac *J)
     lin_mul(Sfw, darmL, dTl); // [fw]x darmL - [armL]x dfw - dmw
     lin_add_mul(dTl, -1.0, SarmL, dfw);
     lin_axpy(dTl, -1.0, dmw, dTl);
-    scatter(J, body, 1, 0, 1.0, dfw);
-    scatter(J, body, 0, 0, -1.0, dfw);
-    scatter(J, body, 1, 3, 1.0, dTu);
-    scatter(J, body, 0, 3, 1.0, dTl);
+    scatter(J, free_mask, body, 1, 0, 1.0, dfw);
+    scatter(J, free_mask, body, 0, 0, -1.0, dfw);
+    scatter(J, free_mask, body, 1, 3, 1.0, dTu);
+    scatter(J, free_mask, body, 0, 3, 1.0, dTl);
 }
 
 // ---------------------------------------------------------------- rigid bodies and the state
@@ -676,17 +686,18 @@ void nm_dyn_jacobian(const nm_dyn *d, unsigned free_mask, double quat_gain, nm_d
         for (int k = 0; d->mus_active[i] && k < d->m->mus[i].npts; k++)
             for (int l = 0; l < d->m->mus[i].npts; l++)
                 J->coupled[d->m->mus[i].body[k]][d->m->mus[i].body[l]] = 1;
-    for (int i = 0; i < NM_NBODY; i++) // a pair of free bodies the caller does not store is
-        for (int j = 0; j < NM_NBODY; j++) // not made (only muscles join such pairs)
-            if (i == j || (J->coupled[i][j] &&
-                           !(J->want && ((free_mask >> i) & (free_mask >> j) & 1u) &&
-                             !J->want[NM_NBODY * i + j])))
+    /* the blocks made cleared: pairs of free bodies only, and of those not the ones the caller
+     * does not store (only muscles join such pairs) */
+    for (int i = 0; i < NM_NBODY; i++)
+        for (int j = 0; j < NM_NBODY; j++)
+            if (((free_mask >> i) & (free_mask >> j) & 1u) &&
+                (i == j || (J->coupled[i][j] && (!J->want || J->want[NM_NBODY * i + j]))))
                 memset(J->work[i][j], 0, sizeof J->work[i][j]);
     for (int j = 0; j < NM_NJOINT; j++)
         if (d->joint_active[j])
-            joint_jac(d, j, J);
+            joint_jac(d, j, free_mask, J);
     for (int i = 0; i < d->m->nlig; i++)
-        ligament_jac(d, i, J);
+        ligament_jac(d, i, free_mask, J);
     for (int i = 0; i < d->m->nmus; i++)
         muscle_jac(d, i, free_mask, J);
     for (int i = 0; i < NM_NBODY; i++) {
