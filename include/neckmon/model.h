@@ -181,6 +181,9 @@ int nm_ligament_type_from_name(const char *s);
 
 /* evaluate a curve and its slope at x (monotone cubic Hermite, linear outside) */
 double nm_curve_eval(const nm_curve *c, double x, double *slope);
+/* the same, the search for x's interval starting from *near, the interval of a call before (any
+ * value the first time; it is updated): a curve read at slowly changing x finds it at once */
+double nm_curve_eval_near(const nm_curve *c, double x, double *slope, int *near);
 /* the knots' slopes into c->m once, for nm_curve_eval (the deck parser does it) */
 void nm_curve_prepare(nm_curve *c);
 

@@ -172,8 +172,8 @@ static void joint_load(nm_dyn *d, int j)
     m3_tmul_v(A, wrel, wj);
     double fj[3], gj[3];
     for (int k = 0; k < 3; k++) {
-        fj[k] = -nm_curve_eval(&jt->curve[k], dw[k], NULL);
-        gj[k] = nm_curve_eval(&jt->curve[3 + k], th[k], NULL);
+        fj[k] = -nm_curve_eval_near(&jt->curve[k], dw[k], NULL, &d->joint_near[j][k]);
+        gj[k] = nm_curve_eval_near(&jt->curve[3 + k], th[k], NULL, &d->joint_near[j][3 + k]);
         if (d->opt.damping) {
             fj[k] -= jt->damping[k] * dd[k];
         }

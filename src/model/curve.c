@@ -37,34 +37,10 @@ static inline double slope_at(const nm_curve *c, int k)
     return c->prepared ? c->m[k] : knot_slope(c, k);
 }
 
-double nm_curve_eval(const nm_curve *c, double x, double *slope)
+// the value (and *slope) on the interval [x[lo], x[lo + 1]] that holds x
+static double eval_on(const nm_curve *c, int lo, double x, double *slope)
 {
-    int n = c->n;
-    if (n <= 0) {
-        if (slope)
-            *slope = 0.0;
-        return 0.0;
-    }
-    if (n == 1 || x <= c->x[0]) {
-        double m = slope_at(c, 0);
-        if (slope)
-            *slope = m;
-        return c->y[0] + m * (x - c->x[0]);
-    }
-    if (x >= c->x[n - 1]) {
-        double m = slope_at(c, n - 1);
-        if (slope)
-            *slope = m;
-        return c->y[n - 1] + m * (x - c->x[n - 1]);
-    }
-    int lo = 0, hi = n - 1; // binary search for the interval
-    while (hi - lo > 1) {
-        int mid = (lo + hi) / 2;
-        if (c->x[mid] <= x)
-            lo = mid;
-        else
-            hi = mid;
-    }
+    int hi = lo + 1;
     double h = c->x[hi] - c->x[lo], t = (x - c->x[lo]) / h;
     double m0 = slope_at(c, lo), m1 = slope_at(c, hi);
     double y0 = c->y[lo], y1 = c->y[hi];
@@ -75,4 +51,64 @@ double nm_curve_eval(const nm_curve *c, double x, double *slope)
         *slope = (d00 * y0 + d01 * y1) / h + d10 * m0 + d11 * m1;
     }
     return h00 * y0 + h * h10 * m0 + h01 * y1 + h * h11 * m1;
+}
+
+// beyond the knots: linear with the end slopes (1, into *value), else 0
+static int eval_outside(const nm_curve *c, double x, double *slope, double *value)
+{
+    int n = c->n;
+    if (n <= 0) {
+        if (slope)
+            *slope = 0.0;
+        *value = 0.0;
+        return 1;
+    }
+    if (n == 1 || x <= c->x[0]) {
+        double m = slope_at(c, 0);
+        if (slope)
+            *slope = m;
+        *value = c->y[0] + m * (x - c->x[0]);
+        return 1;
+    }
+    if (x >= c->x[n - 1]) {
+        double m = slope_at(c, n - 1);
+        if (slope)
+            *slope = m;
+        *value = c->y[n - 1] + m * (x - c->x[n - 1]);
+        return 1;
+    }
+    return 0;
+}
+
+// the interval [x[lo], x[lo + 1]) holding x, x0 < x < xn: binary search
+static int interval(const nm_curve *c, double x)
+{
+    int lo = 0, hi = c->n - 1;
+    while (hi - lo > 1) {
+        int mid = (lo + hi) / 2;
+        if (c->x[mid] <= x)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+double nm_curve_eval(const nm_curve *c, double x, double *slope)
+{
+    double v;
+    if (eval_outside(c, x, slope, &v))
+        return v;
+    return eval_on(c, interval(c, x), x, slope);
+}
+
+double nm_curve_eval_near(const nm_curve *c, double x, double *slope, int *near)
+{
+    double v;
+    if (eval_outside(c, x, slope, &v))
+        return v;
+    int lo = *near;
+    if (!(lo >= 0 && lo < c->n - 1 && c->x[lo] <= x && x < c->x[lo + 1]))
+        *near = lo = interval(c, x);
+    return eval_on(c, lo, x, slope);
 }

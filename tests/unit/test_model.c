@@ -831,6 +831,19 @@ static void test_curve_eval_interpolates_monotone_and_extends_linearly(void **st
                 double yp = nm_curve_eval(pc, x, &sp), yu = nm_curve_eval(&u, x, &su);
                 assert_true(yp == yu && sp == su);
             }
+            /* nm_curve_eval_near gives the same to the bit from any hint: the last interval,
+             * a wrong one, one out of range; on the knots themselves too */
+            int near = 0, hints[4] = {-7, pc->n / 2, pc->n - 1, 1000};
+            for (int i = -10; i <= 110 + pc->n; i++)
+                for (int hk = -1; hk < 4; hk++) {
+                    double x = i <= 110 ? lo + span * i / 100.0 : pc->x[i - 111];
+                    int h = hk < 0 ? near : hints[hk];
+                    double sn, s0, y0 = nm_curve_eval(pc, x, &s0);
+                    double yn = nm_curve_eval_near(pc, x, &sn, &h);
+                    assert_true(yn == y0 && sn == s0);
+                    if (hk < 0)
+                        near = h;
+                }
         }
     nm_model_free(m);
 }
