@@ -187,9 +187,10 @@ double nm_curve_eval_near(const nm_curve *c, double x, double *slope, int *near)
 /* the knots' slopes into c->m once, for nm_curve_eval (the deck parser does it) */
 void nm_curve_prepare(nm_curve *c);
 
-/* a muscle curve and its slope at x (tabulated, see nm_mcurve) */
+/* a muscle curve and its slope at x (tabulated, see nm_mcurve; slope may be NULL) */
 double nm_mcurve_eval(const nm_mcurve *c, double x, double *slope);
-/* fL and fPE (and their slopes) at x from the common table */
+/* fL and fPE (and their slopes, unless dfl is NULL: then dfp is not set either) at x from the
+ * common table */
 void nm_mcurve2_eval(const nm_mcurve2 *c, double x, double *fl, double *dfl, double *fp,
                      double *dfp);
 /* the exact Millard curve behind a tabulated one (0 active, 1 passive, 2 velocity) of a law, by

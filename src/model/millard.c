@@ -263,11 +263,13 @@ void nm_mcurve_build(nm_mcurve *c, const nm_bezier *b)
 double nm_mcurve_eval(const nm_mcurve *c, double x, double *slope)
 {
     if (x <= c->x0) {
-        *slope = c->v[0][1];
+        if (slope)
+            *slope = c->v[0][1];
         return c->v[0][0] + c->v[0][1] * (x - c->x0);
     }
     if (x >= c->x1) {
-        *slope = c->v[NM_MCURVE_N - 1][1];
+        if (slope)
+            *slope = c->v[NM_MCURVE_N - 1][1];
         return c->v[NM_MCURVE_N - 1][0] + c->v[NM_MCURVE_N - 1][1] * (x - c->x1);
     }
     double s = (x - c->x0) / c->h;
@@ -278,8 +280,9 @@ double nm_mcurve_eval(const nm_mcurve *c, double x, double *slope)
     double y0 = c->v[i][0], y1 = c->v[i + 1][0], m0 = c->v[i][1] * h, m1 = c->v[i + 1][1] * h;
     double t2 = t * t, t3 = t2 * t;
     double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + t, h01 = -2 * t3 + 3 * t2, h11 = t3 - t2;
-    *slope = ((6 * t2 - 6 * t) * y0 + (3 * t2 - 4 * t + 1) * m0 + (-6 * t2 + 6 * t) * y1 +
-              (3 * t2 - 2 * t) * m1) / h;
+    if (slope)
+        *slope = ((6 * t2 - 6 * t) * y0 + (3 * t2 - 4 * t + 1) * m0 + (-6 * t2 + 6 * t) * y1 +
+                  (3 * t2 - 2 * t) * m1) / h;
     return h00 * y0 + h10 * m0 + h01 * y1 + h11 * m1;
 }
 
@@ -306,8 +309,10 @@ void nm_mcurve2_eval(const nm_mcurve2 *c, double x, double *fl, double *dfl, dou
     if (x <= c->x0 || x >= c->x1) { // linear with the end slopes
         i = x <= c->x0 ? 0 : NM_MCURVE_N - 1;
         double dx = x - (i ? c->x1 : c->x0);
-        *dfl = c->v[i][1];
-        *dfp = c->v[i][3];
+        if (dfl) {
+            *dfl = c->v[i][1];
+            *dfp = c->v[i][3];
+        }
         *fl = c->v[i][0] + c->v[i][1] * dx;
         *fp = c->v[i][2] + c->v[i][3] * dx;
         return;
@@ -319,9 +324,11 @@ void nm_mcurve2_eval(const nm_mcurve2 *c, double x, double *fl, double *dfl, dou
     t = s - i;
     double h = c->h, t2 = t * t, t3 = t2 * t;
     double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + t, h01 = -2 * t3 + 3 * t2, h11 = t3 - t2;
-    double g00 = (6 * t2 - 6 * t) / h, g10 = 3 * t2 - 4 * t + 1, g01 = -g00, g11 = 3 * t2 - 2 * t;
     *fl = h00 * c->v[i][0] + h * (h10 * c->v[i][1] + h11 * c->v[i + 1][1]) + h01 * c->v[i + 1][0];
-    *dfl = g00 * c->v[i][0] + g10 * c->v[i][1] + g01 * c->v[i + 1][0] + g11 * c->v[i + 1][1];
     *fp = h00 * c->v[i][2] + h * (h10 * c->v[i][3] + h11 * c->v[i + 1][3]) + h01 * c->v[i + 1][2];
+    if (!dfl)
+        return;
+    double g00 = (6 * t2 - 6 * t) / h, g10 = 3 * t2 - 4 * t + 1, g01 = -g00, g11 = 3 * t2 - 2 * t;
+    *dfl = g00 * c->v[i][0] + g10 * c->v[i][1] + g01 * c->v[i + 1][0] + g11 * c->v[i + 1][1];
     *dfp = g00 * c->v[i][2] + g10 * c->v[i][3] + g01 * c->v[i + 1][2] + g11 * c->v[i + 1][3];
 }
