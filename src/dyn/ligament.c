@@ -88,25 +88,32 @@ double nm_ligament_stress(const nm_ligament *l, double e)
 }
 
 // the rate factor s(v) = 1 + m_rate ln(v / v_ref) past v_ref, rounded around v_ref; *slope = ds/dv
+// (slope NULL: the value alone, a division fewer)
 static double rate_factor(const nm_ligament *l, double v, double *slope)
 {
-    *slope = 0.0;
+    if (slope)
+        *slope = 0.0;
     if (v <= l->v_ref * RATE_BLEND_LO)
         return 1.0;
     double z = log(v / l->v_ref);
     if (z >= RATE_BLEND) {
-        *slope = l->m_rate / v;
+        if (slope)
+            *slope = l->m_rate / v;
         return 1.0 + l->m_rate * z;
     }
     double zb = z + RATE_BLEND;
-    *slope = l->m_rate * zb / (2.0 * RATE_BLEND * v);
+    if (slope)
+        *slope = l->m_rate * zb / (2.0 * RATE_BLEND * v);
     return 1.0 + l->m_rate * zb * zb / (4.0 * RATE_BLEND);
 }
 
-double nm_ligament_tension_d(const nm_ligament *l, double e, double v, const nm_dyn_options *opt,
-                             int ruptured, double *df_de, double *df_dv)
+/* the tension and, unless df_de is NULL, its partial derivatives (without them the rate factor's
+ * slope, a division, is not made) */
+static double tension(const nm_ligament *l, double e, double v, const nm_dyn_options *opt,
+                      int ruptured, double *df_de, double *df_dv)
 {
-    *df_de = *df_dv = 0.0;
+    if (df_de)
+        *df_de = *df_dv = 0.0;
     if (ruptured && opt->progressive_rupture)
         return 0.0;
     double dsigma, sigma = stress(l, e, &dsigma);
@@ -114,7 +121,7 @@ double nm_ligament_tension_d(const nm_ligament *l, double e, double v, const nm_
         return 0.0;
     double s = 1.0, ds = 0.0;
     if (opt->rate_effects)
-        s = rate_factor(l, v, &ds);
+        s = rate_factor(l, v, df_de ? &ds : NULL);
     double f = s * l->area * sigma, fe = s * l->area * dsigma, fv = ds * l->area * sigma;
     if (opt->damping && e > 0.0) {
         f += l->damping * v;
@@ -122,16 +129,23 @@ double nm_ligament_tension_d(const nm_ligament *l, double e, double v, const nm_
     }
     if (f <= 0.0)
         return 0.0;
-    *df_de = fe;
-    *df_dv = fv;
+    if (df_de) {
+        *df_de = fe;
+        *df_dv = fv;
+    }
     return f;
+}
+
+double nm_ligament_tension_d(const nm_ligament *l, double e, double v, const nm_dyn_options *opt,
+                             int ruptured, double *df_de, double *df_dv)
+{
+    return tension(l, e, v, opt, ruptured, df_de, df_dv);
 }
 
 double nm_ligament_tension(const nm_ligament *l, double e, double v, const nm_dyn_options *opt,
                            int ruptured)
 {
-    double fe, fv;
-    return nm_ligament_tension_d(l, e, v, opt, ruptured, &fe, &fv);
+    return tension(l, e, v, opt, ruptured, NULL, NULL);
 }
 
 // 3-point Gauss-Legendre on [a, b]: exact for the quadratic pieces of the law
