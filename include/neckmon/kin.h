@@ -21,6 +21,9 @@ typedef struct {
     size_t n;
     double t0, dt;
     double *r, *q, *v, *w, *a, *al; /* n x 3 (q: n x 4) */
+    double *seg;                    /* (n - 1) x 6: each interval's rotation vector and end
+                                       tangent (nm_trajectory_prepare), valid if seg_ready */
+    int seg_ready;
     int planar;                     /* 1: the channels were sagittal only (x, z, pitch) */
     int film;                       /* 1: from film-type channels (relative to the sled) */
     char notes[512];                /* what was assumed (missing components, smoothing) */
@@ -29,6 +32,11 @@ typedef struct {
 void nm_trajectory_free(nm_trajectory *tr);
 /* room for n samples, at rest at the identity */
 nm_status nm_trajectory_alloc(nm_trajectory *tr, size_t n, double t0, double dt, nm_error *err);
+
+/* what nm_trajectory_eval makes per sample interval (its rotation between the samples), made
+ * once for all intervals: call when q and w are final (the drive does, before the simulation);
+ * the evaluations give the same numbers either way, faster after it */
+void nm_trajectory_prepare(nm_trajectory *tr);
 
 /* pose and velocity at time t (clamped to the record) as a prescribed-body state, and the
  * world acceleration and body angular acceleration there (either may be NULL) */

@@ -189,9 +189,12 @@ static nm_status t1_drive(const nm_chset *set, const nm_drive_options *o, nm_dri
 static void set_up_mode(nm_sim *sim, const nm_model *m, const nm_drive_options *o,
                         nm_drive_result *res)
 {
+    nm_trajectory_prepare(&res->t1); // the paths are final: their per-interval rotations once
     nm_sim_prescribe(sim, NM_BODY_T1, (nm_motion){nm_kin_motion, &res->t1});
-    if (o->mode == NM_DRIVE_T1_HEAD)
+    if (o->mode == NM_DRIVE_T1_HEAD) {
+        nm_trajectory_prepare(&res->head);
         nm_sim_prescribe(sim, NM_BODY_HEAD, (nm_motion){nm_kin_motion, &res->head});
+    }
     if (o->mode == NM_DRIVE_T1_NECKLOAD) {
         int nlig = 0;
         for (int i = 0; i < m->nlig; i++)

@@ -19,7 +19,7 @@ nm_status nm_trajectory_alloc(nm_trajectory *tr, size_t n, double t0, double dt,
     if (n < 2 || n > NM_MAX_SAMPLES || !(dt > 0))
         return nm_error_set(err, NM_ERR_INPUT, NULL, 0, NULL,
                             "a trajectory needs at least 2 samples and dt > 0 (got %zu, %g s)", n, dt);
-    double *m = nm_calloc(19 * n, sizeof *m);
+    double *m = nm_calloc(25 * n, sizeof *m);
     if (!m)
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
     tr->n = n;
@@ -31,6 +31,7 @@ nm_status nm_trajectory_alloc(nm_trajectory *tr, size_t n, double t0, double dt,
     tr->w = m + 10 * n;
     tr->a = m + 13 * n;
     tr->al = m + 16 * n;
+    tr->seg = m + 19 * n;
     for (size_t i = 0; i < n; i++)
         tr->q[4 * i] = 1.0;
     return NM_OK;
@@ -98,6 +99,24 @@ static void quat_delta(const double a[4], const double b[4], double phi[3])
 
 // ---------------------------------------------------------------- evaluation
 
+// interval i's rotation vector log(q_i^-1 q_i+1) and its end tangent J_r^-1(dl) h w_i+1
+static void interval_rotation(const nm_trajectory *tr, size_t i, double dl[3], double m1[3])
+{
+    double wj[3];
+    quat_delta(tr->q + 4 * i, tr->q + 4 * (i + 1), dl);
+    for (int k = 0; k < 3; k++)
+        wj[k] = tr->dt * tr->w[3 * (i + 1) + k];
+    so3_jrinv(dl, wj, m1);
+}
+
+void nm_trajectory_prepare(nm_trajectory *tr)
+{
+    tr->seg_ready = 0;
+    for (size_t i = 0; tr->seg && i + 1 < tr->n; i++)
+        interval_rotation(tr, i, tr->seg + 6 * i, tr->seg + 6 * i + 3);
+    tr->seg_ready = tr->seg != NULL;
+}
+
 void nm_trajectory_eval(const nm_trajectory *tr, double t, nm_body_state *st, double acc[3],
                         double alpha[3])
 {
@@ -131,13 +150,15 @@ void nm_trajectory_eval(const nm_trajectory *tr, double t, nm_body_state *st, do
     }
     // orientation: q_i (x) exp(phi(u)), phi a cubic Hermite with phi(0) = 0, phi'(0) = h w_i,
     // phi(1) = log(q_i^-1 q_j), phi'(1) = J_r^-1(phi(1)) h w_j
-    double dl[3], m0[3], m1[3], wj[3];
-    quat_delta(tr->q + 4 * i, tr->q + 4 * j, dl);
-    for (int k = 0; k < 3; k++) {
+    double dl[3], m0[3], m1[3];
+    for (int k = 0; k < 3; k++)
         m0[k] = h * tr->w[3 * i + k];
-        wj[k] = h * tr->w[3 * j + k];
+    if (tr->seg_ready) {
+        memcpy(dl, tr->seg + 6 * i, sizeof dl);
+        memcpy(m1, tr->seg + 6 * i + 3, sizeof m1);
+    } else {
+        interval_rotation(tr, i, dl, m1);
     }
-    so3_jrinv(dl, wj, m1);
     double c1 = u - 2 * u2 + u3, c2 = -2 * u3 + 3 * u2, c3 = u3 - u2;
     double d1 = 1 - 4 * u + 3 * u2, d2 = -6 * u2 + 6 * u, d3 = 3 * u2 - 2 * u;
     double phi[3], dphi[3], dq[4], w[3];

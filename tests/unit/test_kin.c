@@ -117,6 +117,16 @@ static void test_sensor_signals_reconstruct_analytic_3d_motion(void **state)
     nm_trajectory_eval(&tr, 0.3, &end, NULL, NULL);
     assert_true(end.r[0] > 0.03);
     assert_true(angle_between(end.q, q0) > 0.4);
+    // the intervals' rotations made once (nm_trajectory_prepare) give the same states to the bit
+    nm_body_state before[97], after;
+    for (int i = 0; i < 97; i++)
+        nm_trajectory_eval(&tr, 0.3 * i / 96.0 + 1e-5, &before[i], NULL, NULL);
+    nm_trajectory_prepare(&tr);
+    assert_true(tr.seg_ready);
+    for (int i = 0; i < 97; i++) {
+        nm_trajectory_eval(&tr, 0.3 * i / 96.0 + 1e-5, &after, NULL, NULL);
+        assert_memory_equal(&after, &before[i], sizeof after);
+    }
     nm_trajectory_free(&tr);
     for (int k = 0; k < 3; k++) {
         free(a[k]);
