@@ -40,9 +40,9 @@ static double median(double *v, int n)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// one run as a child process; wall seconds, or -1
 static const char *threads; /* --threads N for the runs, or NULL */
 
+// one run as a child process; wall seconds, or -1
 static double run_once(const char *bin, const char *input, const char *dir)
 {
     double t0 = now();

@@ -4,8 +4,9 @@
 # Deliberately not the benchmark's own test (NBDL 1607, bench/bench_run.c): other NBDL tests of
 # both series, both importers (ISO-MME and CSV), passive and active muscles, drive modes t1 and
 # t1-head, the MAT writer and a small batch. The profile changes no number, only how the code
-# is laid out and inlined (-fprofile-use enables no floating-point reassociation; the files a
-# run writes are the same byte for byte, tests/cli/run.sh).
+# is laid out and inlined (-fprofile-use enables no floating-point reassociation; the files of
+# passive, active, progressive-rupture, t1-head and --mat runs were compared byte for byte
+# against a PGO=0 build when this went in).
 # Usage: tools/pgo_train.sh NECKMON_BIN WORK_DIR
 set -eu
 bin=$1; work=$2

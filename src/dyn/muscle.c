@@ -57,7 +57,7 @@ static double tension(const nm_muscle_law *law, const nm_muscle *mu, double l, d
         return 0.0;
     double ilo = 1.0 / mu->l_opt, ln = lf * ilo, vscale = ilo / law->v_max, vn = v * c * vscale;
     double fl, sfl, fp, sfp, fv = 1.0, sfv = 0.0;
-    nm_mcurve2_eval(&law->length, ln, &fl, dt_dl ? &sfl : NULL, &fp, &sfp); // slopes if asked
+    nm_mcurve2_eval(&law->length, ln, &fl, dt_dl ? &sfl : NULL, &fp, dt_dl ? &sfp : NULL);
     if (a > 0.0)
         fv = nm_mcurve_eval(&law->velocity, vn, dt_dl ? &sfv : NULL);
     double sclamp, fm = clamp_round(a * fl * fv + fp + law->damping * vn, &sclamp);
