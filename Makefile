@@ -43,6 +43,22 @@ endif
 # source makes a new profile (the objects depend on its stamp), so a rebuild compiles twice:
 # PGO=0 for quick edit-compile turns.
 PGO ?= 1
+
+# ARCH: the instruction set the objects are compiled for. Where the building machine has
+# x86-64-v3 (AVX2, BMI, FMA, LZCNT, MOVBE ...: Intel Haswell, AMD Excavator and later; asked of
+# the compiler's -march=native), x86-64-v3 without FMA: GCC vectorises the element loops four
+# doubles wide instead of two (3 ms less simulation in bench_run). -mno-fma keeps every result
+# the same to the last bit as a baseline x86-64 build: GCC 12 fuses a multiply and an
+# alternating add/subtract into vfmaddsub even under -ffp-contract=off, which rounds
+# differently. The binary then runs only on such CPUs: `make ARCH=` builds one for any x86-64.
+V3_MACROS := __AVX__ __AVX2__ __BMI__ __BMI2__ __F16C__ __FMA__ __LZCNT__ __MOVBE__ __XSAVE__
+ifeq ($(origin ARCH),undefined)
+ARCH := $(if $(filter $(words $(V3_MACROS)),$(words $(sort $(filter $(V3_MACROS),$(shell \
+          $(CC) -march=native -dM -E -x c /dev/null 2>/dev/null | cut -d' ' -f2))))),\
+          -march=x86-64-v3 -mno-fma)
+endif
+OPT += $(ARCH)
+
 ifneq ($(SAN),0)
 PGO := 0
 endif
