@@ -52,9 +52,9 @@ typedef struct {
                                   default, is cadaver-like (every activation 0); a table stays
                                   the caller's */
     const nm_posture *posture; /* a posture variant of the deck (model.h); NULL: the deck (NP) */
-    /* limit crossings by CVODE root functions (nm_sim_watch_strains): the first upward
-     * crossing of strain watch_strain[w] by ligament watch_lig[w], n_watch of them (the
-     * caller's arrays); every ligament's e_fail is watched always */
+    /* limit crossings (nm_sim_watch_strains, found on the integrator's interpolant of each
+     * step): the first upward crossing of strain watch_strain[w] by ligament watch_lig[w],
+     * n_watch of them (the caller's arrays); every ligament's e_fail is watched always */
     size_t n_watch;
     const int *watch_lig;
     const double *watch_strain;

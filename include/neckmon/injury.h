@@ -155,7 +155,7 @@ double nm_injury_cdf(const nm_injury_dist *d, double x);
 /* the verdict threshold: the distribution's central value; NAN for NM_INJ_FORM_NONE */
 double nm_injury_dist_threshold(const nm_injury_dist *d);
 
-/* ================================================================ root functions for the sim */
+/* ================================================================ levels the sim watches */
 
 typedef enum {
     NM_INJ_LEVEL_PHYS = 0,   /* the physiological limit (e_toe) */
@@ -168,13 +168,13 @@ typedef enum {
  * catastrophic limit; *is_force says it is a force (N), not a strain. NAN: no published limit */
 double nm_injury_level_threshold(const nm_injury_lig_limit *lm, nm_injury_level k, int *is_force);
 
-/* a level to watch: root function g = strain - value (or force - value), rising through 0 */
+/* a level to watch: its first upward crossing (strain or force rising through value) */
 typedef struct {
     nm_injury_quantity quantity;  /* NM_INJ_STRAIN: nm_dyn.lig_strain[lig]; NM_INJ_FORCE: lig_force */
-    double value;                 /* strain (1) or N; NAN: no limit at this level, set no root */
+    double value;                 /* strain (1) or N; NAN: no limit at this level, not watched */
 } nm_injury_threshold;
 
-/* the levels the simulation should watch with CVODE root functions, in the fixed layout
+/* the levels the simulation should watch (nm_sim_watch_strains), in the fixed layout
  * th[NM_INJ_NLEVELS * lig + level], n >= NM_INJ_NLEVELS * m->nlig. The simulation gives back the
  * first time each was crossed in an array of the same layout (NAN: not crossed, or not watched). */
 nm_status nm_injury_thresholds(const nm_model *m, const nm_injury_limits *lim,

@@ -91,7 +91,8 @@ void nm_sim_activation(nm_sim *sim, const nm_activation *act);
 /* the world frame accelerates (a non-inertial sled frame): -m a(t) on every free body */
 void nm_sim_frame(nm_sim *sim, nm_frame_fn fn, void *ctx);
 
-/* limit crossings found by CVODE's root finding, not by a search of the samples: before
+/* limit crossings found on the integrator's interpolant of each step (sim.c, "limit
+ * crossings"), not by a search of the samples: before
  * nm_sim_reset, n strain levels strain[w] of ligaments lig[w] whose first upward crossing
  * times are wanted (copied; n = 0 clears them). Every ligament's failure strain e_fail is
  * watched too: with dyn.progressive_rupture the ligament stops carrying load at that instant

@@ -223,7 +223,7 @@ static nm_status simulate(const nm_run_data *d, const nm_chset *set, const nm_cr
     const nm_model *m = d->model;
     nm_drive_options dopt;
     nm_drive_defaults(&dopt);
-    nm_run_injury_apply(&d->inj, &dopt); // the limits' strain levels as root functions
+    nm_run_injury_apply(&d->inj, &dopt); // the limits' strain levels, watched by the sim
     dopt.sim.dyn.progressive_rupture = o->progressive;
     dopt.mode = (nm_drive_mode)nm_drive_mode_parse(o->mode);
     dopt.t_end = o->t_end;

@@ -1,5 +1,7 @@
 /* neckmon sim: CVODE set-up, the right-hand side wrapper, output sampling, statistics */
 #include <assert.h>
+#include <float.h>
+#include <math.h>
 #include <cvode/cvode.h>
 #include <cvode/cvode_proj.h>
 #include <nvector/nvector_serial.h>
@@ -31,27 +33,35 @@ struct nm_sim {
     nm_frame_fn frame;
     void *frame_ctx;
     const nm_activation *act; /* muscle activation a(t); NULL: every activation 0 */
-    /* watched strain levels: the caller's n_watch, then every ligament's e_fail. CVODE sees one
-     * root function per ligament, its strain less its lowest level not crossed yet (upward
-     * crossings: a ligament's levels are crossed in increasing order), so that its root search
-     * runs over the ligaments, not over every level */
+    /* watched strain levels: the caller's n_watch, then every ligament's e_fail. After every
+     * step each ligament's strain is compared with its lowest level not crossed yet (upward
+     * crossings: a ligament's levels are crossed in increasing order); a crossing's instant is
+     * found on CVODE's interpolant of the step, for that ligament alone (see "limit
+     * crossings") */
     int n_watch, n_roots;
-    int *root_lig, *root_dir, *root_info; /* n_roots; dir and info: one per ligament */
+    int *root_lig;          /* n_roots */
     double *root_level, *root_time; /* n_roots; root_time[n_watch + i] is ligament i's rupture */
-    double *root_strain;    /* nlig: a root evaluation's strains, each ligament's once */
+    double *root_strain;    /* nlig: the strains at the end of the last step */
+    double *root_prev;      /* nlig: the strains at root_t, the step's start */
+    double root_t, root_tn; /* the last step's start and end (CVODE's time) */
+    double *ev_t, *ev_e;    /* nlig: a crossing found in the last step not yet taken: its instant
+                               and the strain there (ev_t NAN: none) */
+    int n_ev;               /* crossings found and not taken */
+    long root_evals;        /* strain evaluations: every ligament's, or one's in a search */
     int *root_pending;      /* nlig: each ligament's watched levels not crossed yet (a
                                ligament whose levels are all crossed is not measured again) */
     int *root_order;        /* n_roots: the levels ligament by ligament, each's ascending */
     int *root_first;        /* nlig + 1: ligament i's levels are root_order[first[i] .. first[i+1]) */
     int *root_next;         /* nlig: the position in root_order of i's next level to cross */
-    long root_returns;
+    long root_returns;      /* the instants at which crossings were taken */
+    double t_taken;         /* the last of them */
     nm_sim_stats before; /* the counters of integrations before a restart (CVodeReInit zeroes them) */
     int nfree, free_body[NM_NBODY], slot[NM_NBODY]; /* slot: state offset of a free body, -1 if prescribed */
     int n;                                          /* state size */
     double t;
     SUNContext sun;
     void *cvode;
-    N_Vector y, atol;
+    N_Vector y, atol, yi; /* yi: the state interpolated inside a step */
     SUNMatrix A;
     SUNLinearSolver LS;
     SUNNonlinearSolver NLS;
@@ -142,11 +152,13 @@ static void solver_free(nm_sim *s)
         N_VDestroy(s->y);
     if (s->atol)
         N_VDestroy(s->atol);
+    if (s->yi)
+        N_VDestroy(s->yi);
     s->cvode = NULL;
     s->LS = NULL;
     s->NLS = NULL;
     s->A = NULL;
-    s->y = s->atol = NULL;
+    s->y = s->atol = s->yi = NULL;
 }
 
 void nm_sim_free(nm_sim *s)
@@ -474,11 +486,11 @@ nm_status nm_sim_watch_strains(nm_sim *s, size_t n, const int *lig, const double
             return nm_error_set(err, NM_ERR_USAGE, NULL, 0, NULL, "strain level %zu: ligament %d "
                                 "of %d, strain %g", w, lig[w], nl, strain[w]);
     size_t nr = n + (size_t)nl;
-    // one block: lig, dir, info (ints), level, time (doubles)
-    size_t ints = 3 * nr * sizeof(int), dbl = 2 * nr * sizeof(double);
+    // one block: lig (ints), level, time (doubles)
+    size_t ints = nr * sizeof(int), dbl = 2 * nr * sizeof(double);
     ints = (ints + sizeof(double) - 1) / sizeof(double) * sizeof(double);
     char *mem = nm_calloc(1, ints + dbl);
-    double *rs = nm_calloc((size_t)nl + 1, sizeof *rs);
+    double *rs = nm_calloc(4 * (size_t)nl + 1, sizeof *rs);
     int *rp = nm_calloc((size_t)nl + 1, sizeof *rp);
     int *ro = nm_calloc(nr + 2 * (size_t)nl + 2, sizeof *ro);
     if (!mem || !rs || !rp || !ro) {
@@ -490,6 +502,9 @@ nm_status nm_sim_watch_strains(nm_sim *s, size_t n, const int *lig, const double
     }
     free(s->root_strain);
     s->root_strain = rs;
+    s->root_prev = rs + nl;
+    s->ev_t = rs + 2 * nl;
+    s->ev_e = rs + 3 * nl;
     free(s->root_pending);
     s->root_pending = rp;
     free(s->root_order);
@@ -498,8 +513,6 @@ nm_status nm_sim_watch_strains(nm_sim *s, size_t n, const int *lig, const double
     s->root_next = s->root_first + nl + 1;
     free(s->root_lig);
     s->root_lig = (int *)mem;
-    s->root_dir = s->root_lig + nr;
-    s->root_info = s->root_dir + nr;
     s->root_level = (double *)(mem + ints);
     s->root_time = s->root_level + nr;
     s->n_watch = (int)n;
@@ -511,10 +524,8 @@ nm_status nm_sim_watch_strains(nm_sim *s, size_t n, const int *lig, const double
         s->root_time[w] = NAN;
         s->root_first[i + 1]++;
     }
-    for (int i = 0; i < nl; i++) {
+    for (int i = 0; i < nl; i++)
         s->root_first[i + 1] += s->root_first[i];
-        s->root_dir[i] = 1; // upward crossings only
-    }
     for (size_t w = 0; w < nr; w++) { // each ligament's levels in ascending order (ties by w)
         int i = s->root_lig[w], k = s->root_first[i] + s->root_next[i]++;
         for (; k > s->root_first[i] && s->root_level[s->root_order[k - 1]] > s->root_level[w]; k--)
@@ -536,16 +547,29 @@ const double *nm_sim_rupture_times(const nm_sim *s)
     return s->root_time ? s->root_time + s->n_watch : NULL;
 }
 
-/* CVODE's root functions: the strain of each ligament minus its next level, from the attachment
- * points' positions alone (free bodies from y, prescribed ones from their motion; dyn's element
- * state is left alone); 1 once every level is crossed. After a root return CVODE evaluates them
- * afresh where it stopped, so a function's move to its next level is no crossing */
-static int roots(sunrealtype t, N_Vector y, sunrealtype *g, void *user)
+/* Limit crossings. After every step (t_a, t_b] of the integration each ligament's strain at t_b
+ * is compared with its lowest level not crossed yet; a ligament that has crossed it has its
+ * instant searched on CVODE's interpolant of the step, by the Illinois method CVODE's own root
+ * finding uses and to its tolerance (100 units of roundoff of t), but on that ligament's strain
+ * alone. (CVODE's root finding evaluates every root function at every step end, at every output
+ * time inside a step and at every iterate of a search: twice the strain evaluations and a
+ * search over all ligaments at once.) Crossings and outputs are taken in time order, so that a
+ * rupture under progressive rupture, which restarts the integrator at its instant, comes after
+ * the outputs before it. */
+
+// the strain of each ligament with a level to cross (of ligament `only` alone if >= 0) at t for
+// the state Y, from the attachment points' positions alone (free bodies from Y, prescribed ones
+// from their motion; dyn's element state is left alone); 0, or -1 with s->cb_status set
+static int watched_strains(nm_sim *s, double t, const double *Y, int only, double *strain)
 {
-    nm_sim *s = user;
-    const double *Y = N_VGetArrayPointer(y);
+    s->root_evals++;
+    unsigned need = ~0u;
+    if (only >= 0)
+        need = 1u << s->m->lig[only].body_a | 1u << s->m->lig[only].body_b;
     double R[NM_NBODY][9], r[NM_NBODY][3];
     for (int b = 0; b < NM_NBODY; b++) {
+        if (!(need >> b & 1u))
+            continue;
         nm_body_state st = s->dyn.bs[b];
         const double *rb = st.r, *q = st.q;
         if (s->slot[b] >= 0) {
@@ -564,8 +588,8 @@ static int roots(sunrealtype t, N_Vector y, sunrealtype *g, void *user)
         quat_to_mat(qn, R[b]);
         memcpy(r[b], rb, sizeof r[b]);
     }
-    for (int i = 0; i < s->m->nlig; i++) { // every ligament is watched, at e_fail at least
-        if (!s->dyn.lig_active[i] || !s->root_pending[i])
+    for (int i = only >= 0 ? only : 0; i < (only >= 0 ? only + 1 : s->m->nlig); i++) {
+        if (!s->root_pending[i])
             continue;
         const nm_ligament *l = &s->m->lig[i];
         double xa[3], xb[3], d[3];
@@ -574,47 +598,177 @@ static int roots(sunrealtype t, N_Vector y, sunrealtype *g, void *user)
         m3_mul_v(R[l->body_b], l->pb, xb);
         v3_add(xb, r[l->body_b], xb);
         v3_sub(xb, xa, d);
-        s->root_strain[i] = (v3_norm(d) - l->l0) / l->l0;
+        strain[i] = (v3_norm(d) - l->l0) / l->l0;
     }
-    for (int i = 0; i < s->m->nlig; i++)
-        g[i] = !s->dyn.lig_active[i] || !s->root_pending[i]
-                   ? 1.0
-                   : s->root_strain[i] - s->root_level[s->root_order[s->root_next[i]]];
     return 0;
 }
 
-/* a root return at tr: the first crossings recorded; a rupture under progressive rupture
- * latches the ligament slack and restarts the integrator there */
-static nm_status take_roots(nm_sim *s, double tr, nm_error *err)
+// ligament i's next level to cross
+static double next_level(const nm_sim *s, int i)
 {
-    s->root_returns++;
-    if (CVodeGetRootInfo(s->cvode, s->root_info) != CV_SUCCESS)
-        return nm_error_set(err, NM_ERR_SOLVER, NULL, 0, NULL, "CVodeGetRootInfo failed");
-    int restart = 0;
-    for (int i = 0; i < s->m->nlig; i++) {
-        if (s->root_info[i] <= 0 || !s->root_pending[i])
-            continue;
-        // the level crossed, and any other of the ligament's at the same strain
-        double level = s->root_level[s->root_order[s->root_next[i]]];
-        while (s->root_pending[i] && s->root_level[s->root_order[s->root_next[i]]] <= level) {
-            int w = s->root_order[s->root_next[i]++];
-            s->root_time[w] = tr;
-            s->root_pending[i]--;
-            if (w >= s->n_watch && !s->dyn.lig_ruptured[i]) {
-                s->dyn.lig_ruptured[i] = 1;
-                restart |= s->dyn.opt.progressive_rupture;
-            }
+    return s->root_level[s->root_order[s->root_next[i]]];
+}
+
+/* the instant in (ta, tb] at which ligament i's strain, ea at ta and eb at tb, reaches `level`
+ * (ea < level <= eb), into *tc, and its strain there into *ec; 0, or -1 (a motion failed) */
+static int crossing_instant(nm_sim *s, int i, double level, double ta, double ea, double tb,
+                            double eb, double *tc, double *ec)
+{
+    double hu = 0.0;
+    CVodeGetLastStep(s->cvode, &hu);
+    const double ttol = (fabs(s->root_tn) + fabs(hu)) * DBL_EPSILON * 100.0;
+    double tlo = ta, glo = ea - level, thi = tb, ghi = eb - level, shi = eb, alph = 1.0;
+    int side = 0, sideprev = -1;
+    double *Y = N_VGetArrayPointer(s->yi);
+    while (fabs(thi - tlo) > ttol) {
+        if (sideprev == side)
+            alph = side == 2 ? alph * 2.0 : alph * 0.5;
+        else
+            alph = 1.0;
+        double tmid = thi - (thi - tlo) * ghi / (ghi - alph * glo);
+        if (fabs(tmid - tlo) < 0.5 * ttol) { // too near an end: moved inward
+            double frac = fabs(thi - tlo) / ttol;
+            tmid = tlo + (frac > 5.0 ? 0.1 : 0.5 / frac) * (thi - tlo);
+        }
+        if (fabs(thi - tmid) < 0.5 * ttol) {
+            double frac = fabs(thi - tlo) / ttol;
+            tmid = thi - (frac > 5.0 ? 0.1 : 0.5 / frac) * (thi - tlo);
+        }
+        if (CVodeGetDky(s->cvode, tmid, 0, s->yi) != CV_SUCCESS ||
+            watched_strains(s, tmid, Y, i, s->ev_e) != 0)
+            return -1;
+        double e = s->ev_e[i], gmid = e - level;
+        sideprev = side;
+        if (gmid >= 0.0) { // reached in (tlo, tmid]
+            thi = tmid;
+            ghi = gmid;
+            shi = e;
+            side = 1;
+            if (gmid == 0.0)
+                break;
+        } else {
+            tlo = tmid;
+            glo = gmid;
+            side = 2;
         }
     }
-    if (restart) { // the counters so far (nm_sim_get_stats adds the earlier ones)
-        nm_sim_stats now;
-        nm_sim_get_stats(s, &now);
-        s->before = now;
+    *tc = thi;
+    *ec = shi;
+    return 0;
+}
+
+/* ligament i's next crossing after ta (strain ea there) up to the step's end, if its strain there
+ * has reached its next level: into ev_t[i] (NAN if none); 0 or -1 */
+static int find_crossing(nm_sim *s, int i, double ta, double ea)
+{
+    s->ev_t[i] = NAN;
+    if (!s->dyn.lig_active[i] || !s->root_pending[i])
+        return 0;
+    double level = next_level(s, i), eb = s->root_strain[i];
+    if (!(ea < level && eb >= level))
+        return 0;
+    double tc, ec;
+    if (crossing_instant(s, i, level, ta, ea, s->root_tn, eb, &tc, &ec) != 0)
+        return -1;
+    s->ev_t[i] = tc;
+    s->ev_e[i] = ec;
+    s->n_ev++;
+    return 0;
+}
+
+// the strains at the step's end t (state Y) and every crossing inside the step; 0 or -1
+static int step_crossings(nm_sim *s, double t, const double *Y)
+{
+    s->root_tn = t;
+    s->n_ev = 0;
+    if (watched_strains(s, t, Y, -1, s->root_strain) != 0)
+        return -1;
+    for (int i = 0; i < s->m->nlig; i++)
+        if (find_crossing(s, i, s->root_t, s->root_prev[i]) != 0)
+            return -1;
+    memcpy(s->root_prev, s->root_strain, (size_t)s->m->nlig * sizeof *s->root_prev);
+    s->root_t = t;
+    return 0;
+}
+
+// the strains at the integrator's start t (state s->y), no crossing pending; 0 or -1
+static int crossings_start(nm_sim *s, double t)
+{
+    s->root_t = s->root_tn = t;
+    s->n_ev = 0;
+    for (int i = 0; i < s->m->nlig; i++)
+        s->ev_t[i] = NAN;
+    return watched_strains(s, t, N_VGetArrayPointer(s->y), -1, s->root_prev);
+}
+
+// the earliest crossing not yet taken, or -1
+static int earliest_crossing(const nm_sim *s)
+{
+    int first = -1;
+    for (int i = 0; s->n_ev > 0 && i < s->m->nlig; i++)
+        if (!isnan(s->ev_t[i]) && (first < 0 || s->ev_t[i] < s->ev_t[first]))
+            first = i;
+    return first;
+}
+
+/* take ligament i's crossing at tc: the level crossed recorded, with any other of the
+ * ligament's at the same strain; a rupture latched. 1 if that asks for a restart (progressive
+ * rupture), else 0 */
+static int take_crossing(nm_sim *s, int i, double tc)
+{
+    if (s->root_returns == 0 || tc != s->t_taken)
+        s->root_returns++;
+    s->t_taken = tc;
+    s->ev_t[i] = NAN;
+    s->n_ev--;
+    int restart = 0;
+    double level = next_level(s, i);
+    while (s->root_pending[i] && next_level(s, i) <= level) {
+        int w = s->root_order[s->root_next[i]++];
+        s->root_time[w] = tc;
+        s->root_pending[i]--;
+        if (w >= s->n_watch && !s->dyn.lig_ruptured[i]) {
+            s->dyn.lig_ruptured[i] = 1;
+            restart |= s->dyn.opt.progressive_rupture;
+        }
     }
-    if (restart && CVodeReInit(s->cvode, tr, s->y) != CV_SUCCESS)
-        return nm_error_set(err, NM_ERR_SOLVER, NULL, 0, NULL, "CVodeReInit after a rupture at "
-                            "t = %.6g s failed", tr);
-    s->evaluated = 0;
+    return restart;
+}
+
+/* the crossings found in the last step up to time t, in time order: each taken; after one its
+ * ligament's next level searched from its instant on. A rupture under progressive rupture
+ * restarts the integrator at its instant (with every crossing at that instant taken): the rest of
+ * the step is dropped and *restarted set */
+static nm_status take_crossings(nm_sim *s, double t, int *restarted, nm_error *err)
+{
+    *restarted = 0;
+    int i;
+    while ((i = earliest_crossing(s)) >= 0 && s->ev_t[i] <= t) {
+        double tc = s->ev_t[i], ec = s->ev_e[i];
+        int restart = take_crossing(s, i, tc);
+        while (restart && (i = earliest_crossing(s)) >= 0 && s->ev_t[i] == tc)
+            take_crossing(s, i, tc);
+        if (restart) {
+            nm_sim_stats now; // the counters so far (nm_sim_get_stats adds the earlier ones)
+            nm_sim_get_stats(s, &now);
+            s->before = now;
+            if (CVodeGetDky(s->cvode, tc, 0, s->y) != CV_SUCCESS ||
+                CVodeReInit(s->cvode, tc, s->y) != CV_SUCCESS)
+                return nm_error_set(err, NM_ERR_SOLVER, NULL, 0, NULL, "CVodeReInit after a "
+                                    "rupture at t = %.6g s failed", tc);
+            s->evaluated = 0;
+            if (crossings_start(s, tc) != 0)
+                break;
+            *restarted = 1;
+            return NM_OK;
+        }
+        if (find_crossing(s, i, tc, ec) != 0)
+            break;
+    }
+    if (s->cb_status != NM_OK) {
+        *err = s->cb_err;
+        return s->cb_status;
+    }
     return NM_OK;
 }
 
@@ -695,10 +849,17 @@ static nm_status solver_init(nm_sim *s, nm_error *err)
     CHECK(CVodeSetUserData(s->cvode, s), "CVodeSetUserData");
     CHECK(CVodeSVtolerances(s->cvode, s->opt.rtol, s->atol), "CVodeSVtolerances");
     CHECK(CVodeSetMaxNumSteps(s->cvode, s->opt.max_steps), "CVodeSetMaxNumSteps");
-    if (s->n_roots > 0) {
-        CHECK(CVodeRootInit(s->cvode, s->m->nlig, roots), "CVodeRootInit");
-        CHECK(CVodeSetRootDirection(s->cvode, s->root_dir), "CVodeSetRootDirection");
-        CHECK(CVodeSetNoInactiveRootWarn(s->cvode), "CVodeSetNoInactiveRootWarn");
+    if (s->n_roots > 0) { // the limit crossings' interpolated states, and their start
+        s->yi = N_VClone(s->y);
+        if (!s->yi) {
+            solver_free(s);
+            return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
+        }
+        if (crossings_start(s, s->t) != 0) {
+            solver_free(s);
+            *err = s->cb_err;
+            return s->cb_status;
+        }
     }
     if (s->opt.max_step > 0)
         CHECK(CVodeSetMaxStep(s->cvode, s->opt.max_step), "CVodeSetMaxStep");
@@ -779,6 +940,7 @@ nm_status nm_sim_reset(nm_sim *s, double t0, nm_error *err)
     }
     memset(s->dyn.lig_ruptured, 0, s->m->nlig > 0 ? (size_t)s->m->nlig : 1);
     s->root_returns = 0;
+    s->root_evals = 0;
     memset(&s->before, 0, sizeof s->before);
     if (s->n_roots)
         memset(s->root_pending, 0, (size_t)s->m->nlig * sizeof *s->root_pending);
@@ -849,6 +1011,55 @@ static void normalise_quaternions(nm_sim *s)
     }
 }
 
+// CVODE's failure at t: the callback's error if one failed, else CVODE's flag
+static nm_status solver_failed(nm_sim *s, double t, int flag, nm_error *err)
+{
+    if (s->cb_status != NM_OK) {
+        *err = s->cb_err;
+        return s->cb_status;
+    }
+    return nm_error_set(err, NM_ERR_SOLVER, NULL, 0, NULL, "CVODE failed at t = %.6g s (flag %d: "
+                        "%s)", t, flag, CVodeGetReturnFlagName(flag));
+}
+
+/* the state at tk > s->t into s->y: CVODE steps on until its time passes tk (and returns the
+ * interpolated state, as CVODE's normal mode does); with strain levels watched, one step at a
+ * time, the crossings of each step taken up to tk (the later ones after the outputs before
+ * them) */
+static nm_status advance(nm_sim *s, double tk, nm_error *err)
+{
+    sunrealtype tret = s->t;
+    s->cb_status = NM_OK;
+    if (s->opt.step_to_outputs)
+        CVodeSetStopTime(s->cvode, tk);
+    if (s->n_roots == 0) {
+        int flag = CVode(s->cvode, tk, s->y, &tret, CV_NORMAL);
+        return flag < 0 ? solver_failed(s, (double)tret, flag, err) : NM_OK;
+    }
+    long steps = 0;
+    for (;;) {
+        int restarted;
+        nm_status st = take_crossings(s, tk, &restarted, err);
+        if (st != NM_OK)
+            return st;
+        if (!restarted && s->root_tn >= tk)
+            break;
+        if (restarted)
+            continue; // the crossings of the restarted step are searched again
+        if (++steps > s->opt.max_steps)
+            return solver_failed(s, s->root_tn, CV_TOO_MUCH_WORK, err);
+        int flag = CVode(s->cvode, tk, s->y, &tret, CV_ONE_STEP);
+        if (flag < 0)
+            return solver_failed(s, (double)tret, flag, err);
+        if (step_crossings(s, (double)tret, N_VGetArrayPointer(s->y)) != 0)
+            return solver_failed(s, (double)tret, CV_RTFUNC_FAIL, err);
+    }
+    if (CVodeGetDky(s->cvode, tk, 0, s->y) != CV_SUCCESS)
+        return nm_error_set(err, NM_ERR_SOLVER, NULL, 0, NULL, "CVODE cannot interpolate at t = "
+                            "%.6g s", tk);
+    return NM_OK;
+}
+
 // the integration from s->t through every output time, each output to q or, without one, to out
 static nm_status run_outputs(nm_sim *s, const double *t_out, size_t n, nm_output_fn out,
                              void *ctx, nm_outq *q, nm_error *err)
@@ -859,26 +1070,9 @@ static nm_status run_outputs(nm_sim *s, const double *t_out, size_t n, nm_output
             return nm_error_set(err, NM_ERR_USAGE, NULL, 0, NULL,
                                 "output time %.9g s is before the current time %.9g s", tk, s->t);
         if (tk > s->t) {
-            sunrealtype tret;
-            s->cb_status = NM_OK;
-            if (s->opt.step_to_outputs)
-                CVodeSetStopTime(s->cvode, tk);
-            int flag;
-            do {
-                flag = CVode(s->cvode, tk, s->y, &tret, CV_NORMAL);
-                if (flag < 0) {
-                    if (s->cb_status != NM_OK) {
-                        *err = s->cb_err;
-                        return s->cb_status;
-                    }
-                    return nm_error_set(err, NM_ERR_SOLVER, NULL, 0, NULL,
-                                        "CVODE failed at t = %.6g s (flag %d: %s)", (double)tret,
-                                        flag, CVodeGetReturnFlagName(flag));
-                }
-                nm_status rs;
-                if (flag == CV_ROOT_RETURN && (rs = take_roots(s, tret, err)) != NM_OK)
-                    return rs;
-            } while (flag == CV_ROOT_RETURN && tret < tk);
+            nm_status st = advance(s, tk, err);
+            if (st != NM_OK)
+                return st;
             s->t = tk;
         }
         unpack(s, N_VGetArrayPointer(s->y));
@@ -964,13 +1158,12 @@ void nm_sim_get_stats(const nm_sim *s, nm_sim_stats *st)
     ADD(err_test_fails, CVodeGetNumErrTestFails);
     ADD(nonlin_iters, CVodeGetNumNonlinSolvIters);
     ADD(nonlin_fails, CVodeGetNumNonlinSolvConvFails);
-    if (s->n_roots > 0)
-        ADD(root_evals, CVodeGetNumGEvals);
     if (s->LS) {
         ADD(jac_evals, CVodeGetNumJacEvals);
         ADD(rhs_evals_jac, CVodeGetNumLinRhsEvals);
     }
 #undef ADD
+    st->root_evals = s->root_evals; // the sim's own count: restarts do not zero it
     st->root_returns = s->root_returns;
     CVodeGetLastOrder(s->cvode, &st->last_order);
     sunrealtype h;

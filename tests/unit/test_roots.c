@@ -1,5 +1,5 @@
-/* Limit crossings by CVODE's root finding (src/sim): the first upward crossing of a strain level
- * lands on the analytic instant; only the first crossing counts; every ligament's failure
+/* Limit crossings, found on the integrator's interpolant of each step (src/sim): the first
+ * upward crossing of a strain level lands on the analytic instant; only the first crossing counts; every ligament's failure
  * strain is watched, and under progressive rupture a failed ligament stops carrying load and
  * the motion changes. */
 #include <math.h>
