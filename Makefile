@@ -58,6 +58,9 @@ ARCH := $(if $(filter $(words $(V3_MACROS)),$(words $(sort $(filter $(V3_MACROS)
           -march=x86-64-v3 -mno-fma)
 endif
 OPT += $(ARCH)
+# sqrt() without errno (neckmon never reads errno after a math function): GCC can then take the
+# square roots of a loop four at a time (the muscles' segment lengths); the same numbers
+OPT += -fno-math-errno
 
 ifneq ($(SAN),0)
 PGO := 0

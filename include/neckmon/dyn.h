@@ -51,8 +51,10 @@ typedef struct {
      * the path length, its lengthening rate and the tension are outputs */
     double *mus_act, *mus_length, *mus_rate, *mus_force;
     unsigned char *mus_active;     /* 0: removed for this run */
-    double *mus_work;              /* scratch of the muscles' evaluation (muscle.c) */
-    double *lig_work;              /* scratch of the ligaments' evaluation (dyn.c) */
+    double *mus_work;              /* the muscles' tables of points and segments (muscle.c) */
+    int *mus_index;                /* their indices */
+    double *lig_work;              /* the ligaments' tables of points and lengths (dyn.c) */
+    int *lig_index;                /* their indices */
 } nm_dyn;
 
 nm_status nm_dyn_init(nm_dyn *d, const nm_model *m, const nm_dyn_options *opt, nm_error *err);

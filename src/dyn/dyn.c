@@ -5,6 +5,7 @@
  * joint torque is the exact gradient of its potential through the SO(3) log map), so with
  * damping and rate effects off the total energy is conserved; every load is applied as an
  * equal and opposite pair on one line, so momentum is conserved too. */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -12,7 +13,14 @@
 #include "dyn/rigid.h"
 #include "neckmon/dyn.h"
 
-#define LIG_WORK 9 /* doubles of scratch per ligament (ligaments_load) */
+/* the ligaments' tables (d->lig_work): LIG_PT numbers a point (two a ligament, grouped by
+ * body: position in the body frame, world position, velocity, arm) and LIG_SEG a ligament
+ * (vector, its rate, squared length, direction, rest length); d->lig_index: each ligament's two
+ * points, then each body's first point */
+#define LIG_PT 12
+#define LIG_SEG 11
+
+static void ligament_tables(nm_dyn *d);
 
 nm_dyn_options nm_dyn_defaults(void)
 {
@@ -28,8 +36,9 @@ nm_status nm_dyn_init(nm_dyn *d, const nm_model *m, const nm_dyn_options *opt, n
     size_t n = m->nlig > 0 ? (size_t)m->nlig : 1;
     d->lig_length = nm_calloc(4 * n, sizeof(double));
     d->lig_active = nm_calloc(2 * n, 1);
-    d->lig_work = nm_calloc(LIG_WORK * n, sizeof(double));
-    if (!d->lig_length || !d->lig_active || !d->lig_work) {
+    d->lig_work = nm_calloc(2 * LIG_PT * n + LIG_SEG * n, sizeof(double));
+    d->lig_index = nm_calloc(2 * n + NM_NBODY + 1, sizeof(int));
+    if (!d->lig_length || !d->lig_active || !d->lig_work || !d->lig_index) {
         nm_dyn_free(d);
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
     }
@@ -38,11 +47,11 @@ nm_status nm_dyn_init(nm_dyn *d, const nm_model *m, const nm_dyn_options *opt, n
     d->lig_force = d->lig_length + 3 * n;
     d->lig_ruptured = d->lig_active + n;
     memset(d->lig_active, 1, n);
+    ligament_tables(d);
     size_t nm = m->nmus > 0 ? (size_t)m->nmus : 1;
     d->mus_act = nm_calloc(4 * nm, sizeof(double));
     d->mus_active = nm_calloc(nm, 1);
-    d->mus_work = nm_calloc(nm_dyn_muscle_work_size(m->nmus), sizeof(double));
-    if (!d->mus_act || !d->mus_active || !d->mus_work) {
+    if (!d->mus_act || !d->mus_active || nm_dyn_muscles_alloc(d) != 0) {
         nm_dyn_free(d);
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory");
     }
@@ -82,15 +91,19 @@ void nm_dyn_free(nm_dyn *d)
     free(d->lig_length);
     free(d->lig_active);
     free(d->lig_work);
+    free(d->lig_index);
     free(d->mus_act);
     free(d->mus_active);
     free(d->mus_work);
+    free(d->mus_index);
     d->lig_length = NULL;
     d->lig_active = NULL;
     d->lig_work = NULL;
+    d->lig_index = NULL;
     d->mus_act = NULL;
     d->mus_active = NULL;
     d->mus_work = NULL;
+    d->mus_index = NULL;
 }
 
 // ---------------------------------------------------------------- kinematics
@@ -205,36 +218,110 @@ static void joint_load(nm_dyn *d, int j)
 
 // ---------------------------------------------------------------- ligaments
 
-/* Every ligament, a tension-only line element between two bodies, in three passes as the
- * muscles (muscle.c): each one's length, rate, strain and direction; the tensions; the pulls,
- * added in ligament order as one ligament at a time would (the same F and T to the last bit).
- * The passes let the processor overlap many ligaments' square roots, divisions and logarithms.
- * Scratch: d->lig_work, per ligament its direction and both attachment points (LIG_WORK). */
+/* Every ligament, a tension-only line element between two bodies, in passes as the muscles
+ * (muscle.c): every attachment point's position and velocity, body by body, four points at a
+ * time; every ligament's vector and its rate; every length, direction, rate and strain, four
+ * ligaments at a time; the tensions; the pulls, added in ligament order as one ligament at a
+ * time would (the same F and T to the last bit). The passes let the processor overlap many
+ * ligaments' square roots, divisions and logarithms. */
 
-static void ligament_path(nm_dyn *d, int i, double *w)
+typedef struct {
+    const int *pa, *pb, *boff; /* nlig: each ligament's points; NM_NBODY + 1: body b's points */
+    double *p[3], *x[3], *xd[3], *arm[3];          /* 2 nlig points */
+    double *s[3], *sd[3], *s2, *u[3], *l0;         /* nlig ligaments */
+} lig_tables;
+
+static lig_tables lig_tables_of(const nm_dyn *d)
 {
-    const nm_ligament *l = &d->m->lig[i];
-    double *u = w, *xa = w + 3, *xb = w + 6;
-    double xad[3], aa[3], xbd[3], ab[3];
-    nm_dyn_point_state(d, l->body_a, l->pa, xa, xad, aa);
-    nm_dyn_point_state(d, l->body_b, l->pb, xb, xbd, ab);
-    double s[3], sd[3];
-    v3_sub(xb, xa, s);
-    v3_sub(xbd, xad, sd);
-    double len = v3_norm(s);
-    u[0] = s[0] / len;
-    u[1] = s[1] / len;
-    u[2] = s[2] / len;
-    d->lig_length[i] = len;
-    d->lig_rate[i] = v3_dot(u, sd);
-    d->lig_strain[i] = (len - l->l0) / l->l0;
+    int n = d->m->nlig, np = 2 * n;
+    lig_tables t;
+    t.pa = d->lig_index;
+    t.pb = t.pa + n;
+    t.boff = t.pb + n;
+    double *w = d->lig_work;
+    for (int c = 0; c < 3; c++) {
+        t.p[c] = w + c * np;
+        t.x[c] = w + (3 + c) * np;
+        t.xd[c] = w + (6 + c) * np;
+        t.arm[c] = w + (9 + c) * np;
+    }
+    w += (size_t)LIG_PT * np;
+    for (int c = 0; c < 3; c++) {
+        t.s[c] = w + c * n;
+        t.sd[c] = w + (3 + c) * n;
+        t.u[c] = w + (6 + c) * n;
+    }
+    t.s2 = w + 9 * n;
+    t.l0 = w + 10 * n;
+    return t;
+}
+
+// the attachment points body by body, and each ligament's rest length
+static void ligament_tables(nm_dyn *d)
+{
+    const nm_model *m = d->m;
+    int n = m->nlig, *pa = d->lig_index, *pb = pa + n, *boff = pb + n, np = 0;
+    lig_tables t = lig_tables_of(d);
+    for (int b = 0; b < NM_NBODY; b++) {
+        boff[b] = np;
+        for (int i = 0; i < n; i++)
+            for (int e = 0; e < 2; e++) {
+                const nm_ligament *l = &m->lig[i];
+                if ((e ? l->body_b : l->body_a) != b)
+                    continue;
+                for (int c = 0; c < 3; c++)
+                    t.p[c][np] = e ? l->pb[c] : l->pa[c];
+                (e ? pb : pa)[i] = np++;
+            }
+    }
+    boff[NM_NBODY] = np;
+    for (int i = 0; i < n; i++)
+        t.l0[i] = m->lig[i].l0;
+}
+
+// the n ligaments' lengths, directions, lengthening rates and strains, four at a time
+static void ligament_lengths(int n, const double *restrict s2, const double *restrict sx,
+                             const double *restrict sy, const double *restrict sz,
+                             const double *restrict dx, const double *restrict dy,
+                             const double *restrict dz, const double *restrict l0,
+                             double *restrict len, double *restrict rate,
+                             double *restrict strain, double *restrict ux,
+                             double *restrict uy, double *restrict uz)
+{
+    for (int i = 0; i < n; i++) {
+        double ls = sqrt(s2[i]);
+        double u0 = sx[i] / ls, u1 = sy[i] / ls, u2 = sz[i] / ls;
+        ux[i] = u0;
+        uy[i] = u1;
+        uz[i] = u2;
+        len[i] = ls;
+        rate[i] = u0 * dx[i] + u1 * dy[i] + u2 * dz[i];
+        strain[i] = (ls - l0[i]) / l0[i];
+    }
 }
 
 static void ligaments_load(nm_dyn *d)
 {
     int n = d->m->nlig;
-    for (int i = 0; i < n; i++)
-        ligament_path(d, i, d->lig_work + (size_t)i * LIG_WORK);
+    if (n <= 0)
+        return;
+    lig_tables t = lig_tables_of(d);
+    for (int b = 0; b < NM_NBODY; b++)
+        nm_dyn_body_points(d, b, t.boff[b], t.boff[b + 1], t.p[0], t.p[1], t.p[2], t.arm[0],
+                           t.arm[1], t.arm[2], t.x[0], t.x[1], t.x[2], t.xd[0], t.xd[1],
+                           t.xd[2]);
+    for (int i = 0; i < n; i++) {
+        int a = t.pa[i], b = t.pb[i];
+        double s[3];
+        for (int c = 0; c < 3; c++) {
+            s[c] = t.x[c][b] - t.x[c][a];
+            t.s[c][i] = s[c];
+            t.sd[c][i] = t.xd[c][b] - t.xd[c][a];
+        }
+        t.s2[i] = v3_dot(s, s);
+    }
+    ligament_lengths(n, t.s2, t.s[0], t.s[1], t.s[2], t.sd[0], t.sd[1], t.sd[2], t.l0,
+                     d->lig_length, d->lig_rate, d->lig_strain, t.u[0], t.u[1], t.u[2]);
     for (int i = 0; i < n; i++)
         d->lig_force[i] = d->lig_active[i] ? nm_ligament_tension(&d->m->lig[i], d->lig_strain[i],
                                                                  d->lig_rate[i], &d->opt,
@@ -245,7 +332,12 @@ static void ligaments_load(nm_dyn *d)
         if (f == 0.0)
             continue;
         const nm_ligament *l = &d->m->lig[i];
-        const double *w = d->lig_work + (size_t)i * LIG_WORK, *u = w, *xa = w + 3, *xb = w + 6;
+        double u[3], xa[3], xb[3];
+        for (int c = 0; c < 3; c++) {
+            u[c] = t.u[c][i];
+            xa[c] = t.x[c][t.pa[i]];
+            xb[c] = t.x[c][t.pb[i]];
+        }
         double fb[3] = {-f * u[0], -f * u[1], -f * u[2]}, fa[3] = {f * u[0], f * u[1], f * u[2]};
         nm_dyn_apply(d, l->body_b, fb, xb);
         nm_dyn_apply(d, l->body_a, fa, xa);
