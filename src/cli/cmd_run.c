@@ -706,15 +706,38 @@ static nm_status writer_end(results_writer *w, nm_error *err)
     return w->st;
 }
 
+/* report.json's text, printed while the writer still works, with its timing's output_s (known
+ * once the writer is done) put in as cJSON prints the number: the same text as printing the
+ * report afterwards. text is cJSON's; the result is too, or NULL out of memory (text freed) */
+static char *with_output_s(char *text, double output_s)
+{
+    char *t = strstr(text, "\"timing\":"), *k = t ? strstr(t, "\"output_s\":") : NULL;
+    if (!k)
+        return text;
+    char *a = k + strlen("\"output_s\":");
+    a += strspn(a, " \t");
+    size_t old = strcspn(a, ",\n}");
+    cJSON *num = cJSON_CreateNumber(output_s);
+    char *nt = num ? cJSON_PrintUnformatted(num) : NULL;
+    cJSON_Delete(num);
+    size_t head = (size_t)(a - text), ln = nt ? strlen(nt) : 0, tail = strlen(a + old);
+    char *out = nt ? cJSON_malloc(head + ln + tail + 1) : NULL;
+    if (out) {
+        memcpy(out, text, head);
+        memcpy(out + head, nt, ln);
+        memcpy(out + head + ln, a + old, tail + 1);
+    }
+    cJSON_free(nt);
+    cJSON_free(text);
+    return out;
+}
+
 // report.json (last: its presence says the run is complete), the summary and --json
 static nm_status write_report(const run_opts *o, const nm_run_data *d, const char *dir,
-                              const run_state *s, const nm_injury_result *ir, const cJSON *report,
+                              const run_state *s, const nm_injury_result *ir, const char *text,
                               nm_error *err)
 {
     char path[PATH_MAX + 64];
-    char *text = cJSON_Print(report);
-    if (!text)
-        return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory writing the report");
     snprintf(path, sizeof path, "%s/report.json", dir);
     nm_status st = nm_atomic_write_text(path, text, err);
     if (st == NM_OK && !o->quiet) {
@@ -723,14 +746,15 @@ static nm_status write_report(const run_opts *o, const nm_run_data *d, const cha
     }
     if (st == NM_OK && o->json)
         printf("%s\n", text);
-    cJSON_free(text);
     return st;
 }
 
 /* the files: the writer starts on timeseries.h5 (and results.mat) as soon as the simulation is
  * done, while this thread builds the report and assesses the injuries (into the report and,
- * for the ligaments' crossings, the files) and writes report.html; report.json last. The
- * writer is ended (joined) before the injury result goes */
+ * for the ligaments' crossings, the files) and writes report.html, then prints report.json
+ * while the writer writes and syncs its files (this order keeps the two threads' allocations
+ * apart: they share one heap, and its lock, taken in turn, slows both); report.json is written
+ * last. The writer is ended (joined) before the injury result goes */
 static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const char *dir,
                                run_state *s, results_writer *w, nm_error *err)
 {
@@ -754,6 +778,9 @@ static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const ch
         snprintf(path, sizeof path, "%s/report.html", dir);
         st = nm_html_write(&hs, path, err);
     }
+    char *text = NULL;
+    if (st == NM_OK && !(text = cJSON_Print(j)))
+        st = nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory writing the report");
     nm_error werr;
     nm_status wst = writer_end(w, &werr);
     if (st == NM_OK && wst != NM_OK) {
@@ -761,11 +788,11 @@ static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const ch
         st = wst;
     }
     s->tm.output = w->output_s;
-    cJSON *out = cJSON_GetObjectItem(cJSON_GetObjectItem(j, "timing"), "output_s");
-    if (out)
-        cJSON_SetNumberValue(out, s->tm.output);
+    if (st == NM_OK && !(text = with_output_s(text, s->tm.output)))
+        st = nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory writing the report");
     if (st == NM_OK)
-        st = write_report(o, d, dir, s, &ir, j, err);
+        st = write_report(o, d, dir, s, &ir, text, err);
+    cJSON_free(text);
     cJSON_Delete(j);
     nm_injury_result_free(&ir);
     return st;
