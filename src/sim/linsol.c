@@ -249,10 +249,46 @@ static void lu_solve_multi(const double *const *a, int n, const int *const *piv,
         }
 }
 
-// one system
-static void lu_solve(const double *a, int n, const int *piv, double *b)
+/* the nonzero reach of each column of the column-major factors a (n x n): column k's L part
+ * ends before row lend[k], its U part starts at row ustart[k] */
+static void lu_reach(const double *a, int n, int *lend, int *ustart)
 {
-    lu_solve_multi(&a, n, &piv, &b, 1);
+    for (int k = 0; k < n; k++) {
+        const double *col = a + (size_t)k * n;
+        int e = n, b = 0;
+        while (e > k + 1 && col[e - 1] == 0.0)
+            e--;
+        while (b < k && col[b] == 0.0)
+            b++;
+        lend[k] = e;
+        ustart[k] = b;
+    }
+}
+
+/* one system, as lu_solve_multi but each column's update over its nonzero reach only (the
+ * Schur complement of a chain of bodies is banded): the terms left out are products with 0 */
+static void lu_solve_band(const double *a, int n, const int *piv, const int *lend,
+                          const int *ustart, double *b)
+{
+    for (int k = 0; k < n; k++) {
+        double tmp = b[piv[k]];
+        b[piv[k]] = b[k];
+        b[k] = tmp;
+    }
+    for (int k = 0; k < n; k++) {
+        const double *col = a + (size_t)k * n;
+        double bk = b[k];
+        if (bk != 0.0)
+            for (int i = k + 1; i < lend[k]; i++)
+                b[i] -= col[i] * bk;
+    }
+    for (int k = n - 1; k >= 0; k--) {
+        const double *col = a + (size_t)k * n;
+        double bk = b[k] /= col[k];
+        if (bk != 0.0)
+            for (int i = ustart[k]; i < k; i++)
+                b[i] -= col[i] * bk;
+    }
 }
 
 // ---------------------------------------------------------------- the Schur solver
@@ -261,6 +297,7 @@ typedef struct {
     int nb, nu;
     double *S;     /* nu x nu, row-major; its LU after set-up, column-major */
     int *piv;      /* nu */
+    int *lend, *ustart; /* nu each: the reach of the LU of S's columns (lu_reach) */
     double *Mxx;   /* nb blocks 7 x 7, row-major; their LU, column-major */
     int *pivx;     /* nb x 7 */
     int *ext;      /* scratch of lu_factor, max(nu, 7) */
@@ -352,6 +389,7 @@ static int schur_setup(SUNLinearSolver LS, SUNMatrix A)
     if (lu_factor(c->S, nu, c->piv, c->ext))
         return schur_flag(c, SUNLS_LUFACT_FAIL);
     transpose(c->S, nu);
+    lu_reach(c->S, nu, c->lend, c->ustart);
     return schur_flag(c, SUNLS_SUCCESS);
 }
 
@@ -386,7 +424,7 @@ static int schur_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b, 
                     w[r] -= U[NB * r + k] * t[k];
         }
     }
-    lu_solve(c->S, c->nu, c->piv, c->w);
+    lu_solve_band(c->S, c->nu, c->piv, c->lend, c->ustart, c->w);
     for (int j = 0; j < nb; j++) { // x_j = t_j - Z_j u_j
         const double *Z = c->Z + NX * NU * j, *u = c->w + NU * j, *t = c->t + NX * j;
         double *xo = xv + NB * j;
@@ -410,6 +448,7 @@ static void schur_content_free(schur *c)
         return;
     free(c->S);
     free(c->piv);
+    free(c->lend);
     free(c->Mxx);
     free(c->pivx);
     free(c->ext);
@@ -444,6 +483,7 @@ SUNLinearSolver nm_linsol_schur(int nbody, SUNContext sun)
     size_t nu = (size_t)c->nu, nb = (size_t)nbody;
     c->S = malloc(nu * nu * sizeof *c->S);
     c->piv = malloc(nu * sizeof *c->piv);
+    c->lend = malloc(2 * nu * sizeof *c->lend);
     c->Mxx = malloc(nb * NX * NX * sizeof *c->Mxx);
     c->pivx = malloc(nb * NX * sizeof *c->pivx);
     c->ext = malloc((nu > NX ? nu : NX) * sizeof *c->ext);
@@ -453,7 +493,7 @@ SUNLinearSolver nm_linsol_schur(int nbody, SUNContext sun)
     c->mp = malloc(nb * NU * sizeof *c->mp);
     c->mb = malloc(nb * NU * sizeof *c->mb);
     c->t = malloc((nb * NX + nu) * sizeof *c->t);
-    SUNLinearSolver S = (c->S && c->piv && c->Mxx && c->pivx && c->ext && c->Z && c->t &&
+    SUNLinearSolver S = (c->S && c->piv && c->lend && c->Mxx && c->pivx && c->ext && c->Z && c->t &&
                          c->cols && c->ma && c->mp && c->mb)
                             ? SUNLinSolNewEmpty(sun) : NULL;
     if (!S) {
@@ -461,6 +501,7 @@ SUNLinearSolver nm_linsol_schur(int nbody, SUNContext sun)
         return NULL;
     }
     c->w = c->t + nb * NX;
+    c->ustart = c->lend + nu;
     S->content = c;
     S->ops->gettype = schur_type;
     S->ops->getid = schur_id;
