@@ -75,6 +75,17 @@ static void help(void)
 
 typedef nm_run_opts run_opts;
 
+/* `neckmon run` of one test ends the process with the run: its results, the model and the
+ * report tree are not freed one block at a time (0.5 ms of frees) and the process leaves by
+ * _exit once its files are on disk and its output flushed (HDF5's exit handler would close a
+ * library that has nothing open any more: another 0.5 ms). Under AddressSanitizer, whose leak
+ * check runs at exit, everything is freed as in a batch. */
+#if defined(__SANITIZE_ADDRESS__)
+#define EXIT_UNFREED 0
+#else
+#define EXIT_UNFREED 1
+#endif
+
 // the command line into options; *done when --help was answered
 int nm_run_parse_args(int argc, char **argv, int first, int need_input, nm_run_opts *o, int *done)
 {
@@ -793,8 +804,10 @@ static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const ch
     if (st == NM_OK)
         st = write_report(o, d, dir, s, &ir, text, err);
     cJSON_free(text);
-    cJSON_Delete(j);
-    nm_injury_result_free(&ir);
+    if (!o->exiting) {
+        cJSON_Delete(j);
+        nm_injury_result_free(&ir);
+    }
     return st;
 }
 
@@ -832,7 +845,8 @@ static nm_status run_test(const nm_run_opts *o, const nm_run_data *d, const char
     if (st == NM_OK)
         st = write_outputs(o, d, dir, &s, w, err);
     writer_end(w, NULL); // a run that stopped early: cancelled, nothing written
-    run_state_free(&s);
+    if (!o->exiting)
+        run_state_free(&s);
     return st;
 }
 
@@ -873,12 +887,19 @@ int nm_cmd_run(int argc, char **argv)
     results_writer w;
     if (!sweep)
         writer_start(&w, dir);
+    o.exiting = !sweep && EXIT_UNFREED;
     nm_run_data d;
     nm_status st = nm_run_data_load(&o, &d, &err);
     if (st == NM_OK)
         st = sweep ? nm_run_one(&o, &d, dir, &err) : run_test(&o, &d, dir, &w, &err);
     else if (!sweep)
         writer_end(&w, NULL);
+    int code = st == NM_OK ? NM_EXIT_OK : nm_cli_fail(&err);
+    if (o.exiting) { // every file is closed and on disk: nothing is left to an exit handler
+        fflush(stdout);
+        fflush(stderr);
+        _exit(code);
+    }
     nm_run_data_free(&d);
-    return st == NM_OK ? NM_EXIT_OK : nm_cli_fail(&err);
+    return code;
 }

@@ -26,6 +26,9 @@ typedef struct {
                          (sim.h output_thread), 1 = one thread; 0: 2 when the process may run on
                          two processors or more (nm_cli_cpus; a batch sets 1 when its jobs fill
                          them) */
+    int exiting;      /* `neckmon run` of one test: the process ends with the run, so the
+                         run's results are left for the kernel to take back with the heap
+                         (cmd_run.c, EXIT_UNFREED) */
 } nm_run_opts;
 
 /* the run options in argv[first..argc-1] (INPUT optional when need_input is 0); *done when
