@@ -65,8 +65,8 @@ OPT += -fno-math-errno
 ifneq ($(SAN),0)
 PGO := 0
 endif
-ifeq ($(PGO),gen)
-OPT += -fprofile-generate -fprofile-update=atomic
+ifeq ($(PGO),gen) # NM_PROFILE_GEN: `neckmon run` then leaves by exit(), which writes the counts
+OPT += -fprofile-generate -fprofile-update=atomic -DNM_PROFILE_GEN
 LDFLAGS += -fprofile-generate
 else ifeq ($(PGO),1)
 PGO_STAMP := $(BUILD)/pgo.stamp

@@ -898,7 +898,11 @@ int nm_cmd_run(int argc, char **argv)
     if (o.exiting) { // every file is closed and on disk: nothing is left to an exit handler
         fflush(stdout);
         fflush(stderr);
+#ifdef NM_PROFILE_GEN
+        exit(code); // the profile-guided build's instrumented binary writes its counts at exit
+#else
         _exit(code);
+#endif
     }
     nm_run_data_free(&d);
     return code;

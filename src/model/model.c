@@ -830,7 +830,7 @@ static nm_status parse_lig_geometry(const deck *d, const cJSON *o, const char *w
     if (!(len > 1e-9))
         return bad(d, where, "fields 'a' and 'b' are the same point");
     double strain = (len - l->l0) / l->l0;
-    double declared;
+    double declared = 0.0;
     int have;
     if ((st = get_num_opt(d, o, "prestrain", where, d->strain, &declared, &have)))
         return st;
