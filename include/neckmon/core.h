@@ -71,8 +71,15 @@ nm_status nm_atomic_open(nm_atomic_file *af, const char *path, nm_error *err);
 nm_status nm_atomic_commit(nm_atomic_file *af, nm_error *err);
 /* text and a newline, atomically onto path */
 nm_status nm_atomic_write_text(const char *path, const char *text, nm_error *err);
-/* close and remove the temporary file */
+/* close and remove the temporary file (after nm_atomic_close too) */
 void nm_atomic_abort(nm_atomic_file *af);
+/* flush and close, the temporary file kept for nm_atomic_place_all: the kernel starts writing
+ * it to disk at once (Linux), without waiting; removed on failure */
+nm_status nm_atomic_close(nm_atomic_file *af, nm_error *err);
+/* the n files closed by nm_atomic_close synced to disk, all of them, then renamed onto their
+ * paths in the order given (the last appears last); on a failure every temporary file not yet
+ * renamed is removed */
+nm_status nm_atomic_place_all(nm_atomic_file *const *af, int n, nm_error *err);
 
 /* a temporary path beside path (for libraries that open the file themselves) */
 void nm_atomic_tmp_name(const char *path, char *tmp, size_t n);

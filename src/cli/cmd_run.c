@@ -6,6 +6,7 @@
  * --mat), DIR/report.html and DIR/report.json (each atomically, report.json last).
  * DESIGN.md "Drive modes". */
 #include <cjson/cJSON.h>
+#include <errno.h>
 #include <limits.h>
 #include <math.h>
 #include <pthread.h>
@@ -401,8 +402,8 @@ static cJSON *report_json(const run_opts *o, const char *model_path, const nm_mo
     cJSON *tj = cJSON_AddObjectToObject(root, "timing");
     cJSON_AddStringToObject(tj, "note", "wall time of each stage in s; output is from the end "
                             "of the simulation until timeseries.h5 (and results.mat with --mat) "
-                            "are on disk, report.html written meanwhile; report.json is written "
-                            "after");
+                            "are written, report.html meanwhile; report.json is written after, "
+                            "then the three files are synced to disk together");
     cJSON_AddNumberToObject(tj, "load_model_tables_s", tm->load);
     cJSON_AddNumberToObject(tj, "import_s", tm->import);
     cJSON_AddNumberToObject(tj, "filter_criteria_s", tm->criteria);
@@ -585,7 +586,10 @@ typedef struct {
     /* the outcome, read after the join */
     nm_status st;
     nm_error err;
-    double output_s;       /* the simulation's end to both files on disk, s */
+    nm_atomic_file h5;     /* timeseries.h5 written under its temporary name, not yet synced */
+    int h5_written;
+    double output_s;       /* the simulation's end to both files written, s (results.mat is
+                              synced by then; timeseries.h5 is synced with report.json) */
 } results_writer;
 
 // the main thread: the writer may go on to stage
@@ -636,7 +640,8 @@ static void writer_run(results_writer *w)
         nm_timeseries_discard(ts);
         return;
     }
-    w->st = nm_timeseries_finish(ts, &w->err);
+    w->st = nm_timeseries_finish_unsynced(ts, &w->h5, &w->err);
+    w->h5_written = w->st == NM_OK;
     if (w->st == NM_OK && w->o->mat) {
         char path[PATH_MAX + 64];
         snprintf(path, sizeof path, "%s/results.mat", w->dir);
@@ -743,29 +748,31 @@ static char *with_output_s(char *text, double output_s)
     return out;
 }
 
-// report.json (last: its presence says the run is complete), the summary and --json
-static nm_status write_report(const run_opts *o, const nm_run_data *d, const char *dir,
-                              const run_state *s, const nm_injury_result *ir, const char *text,
-                              nm_error *err)
+// report.json's text into af, closed, not yet synced; the text is left to the caller
+static nm_status report_unsynced(const char *dir, const char *text, nm_atomic_file *af,
+                                 nm_error *err)
 {
     char path[PATH_MAX + 64];
     snprintf(path, sizeof path, "%s/report.json", dir);
-    nm_status st = nm_atomic_write_text(path, text, err);
-    if (st == NM_OK && !o->quiet) {
-        print_summary(dir, o, d->model, &s->cr, &s->res, ir);
-        nm_run_muscles_print(o, d->model, &s->res.rec);
+    nm_status st = nm_atomic_open(af, path, err);
+    if (st != NM_OK)
+        return st;
+    if (fputs(text, af->fp) == EOF || fputc('\n', af->fp) == EOF) {
+        nm_atomic_abort(af);
+        return nm_error_set(err, NM_ERR_IO, path, 0, NULL, "write failed: %s", strerror(errno));
     }
-    if (st == NM_OK && o->json)
-        printf("%s\n", text);
-    return st;
+    return nm_atomic_close(af, err);
 }
 
 /* the files: the writer starts on timeseries.h5 (and results.mat) as soon as the simulation is
  * done, while this thread builds the report and assesses the injuries (into the report and,
  * for the ligaments' crossings, the files) and writes report.html, then prints report.json
- * while the writer writes and syncs its files (this order keeps the two threads' allocations
- * apart: they share one heap, and its lock, taken in turn, slows both); report.json is written
- * last. The writer is ended (joined) before the injury result goes */
+ * while the writer finishes (this order keeps the two threads' allocations apart: they share
+ * one heap, and its lock, taken in turn, slows both). report.html, timeseries.h5 and
+ * report.json are written under temporary names, then synced together and renamed in that
+ * order: report.json last, its presence says the run is complete (three syncs one after the
+ * other cost the disk's latency three times over, each beside other writes). The writer is
+ * ended (joined) before the injury result goes */
 static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const char *dir,
                                run_state *s, results_writer *w, nm_error *err)
 {
@@ -783,11 +790,21 @@ static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const ch
     st = nm_run_injury_assess(&d->inj, d->model, &s->res, j, &ir, err);
     if (st == NM_OK)
         writer_injury(w, &ir);
+    nm_atomic_file html, json, *files[3];
+    int nfiles = 0, have_html = 0;
     if (st == NM_OK && !o->no_html) {
         char path[PATH_MAX + 64];
         nm_html_sources hs = {j, &s->res.rec, d->model, &s->set, &s->cr};
         snprintf(path, sizeof path, "%s/report.html", dir);
-        st = nm_html_write(&hs, path, err);
+        if ((st = nm_atomic_open(&html, path, err)) == NM_OK) {
+            if ((st = nm_html_print(&hs, html.fp, err)) != NM_OK) {
+                nm_atomic_abort(&html);
+                if (!err->file[0])
+                    snprintf(err->file, sizeof err->file, "%.*s", (int)sizeof err->file - 1, path);
+            } else if ((st = nm_atomic_close(&html, err)) == NM_OK) {
+                have_html = 1;
+            }
+        }
     }
     char *text = NULL;
     if (st == NM_OK && !(text = cJSON_Print(j)))
@@ -801,8 +818,27 @@ static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const ch
     s->tm.output = w->output_s;
     if (st == NM_OK && !(text = with_output_s(text, s->tm.output)))
         st = nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory writing the report");
-    if (st == NM_OK)
-        st = write_report(o, d, dir, s, &ir, text, err);
+    int have_json = 0;
+    if (st == NM_OK && (st = report_unsynced(dir, text, &json, err)) == NM_OK)
+        have_json = 1;
+    if (have_html)
+        files[nfiles++] = &html;
+    if (w->h5_written)
+        files[nfiles++] = &w->h5;
+    if (have_json)
+        files[nfiles++] = &json;
+    if (st == NM_OK) {
+        st = nm_atomic_place_all(files, nfiles, err);
+    } else {
+        for (int i = 0; i < nfiles; i++)
+            nm_atomic_abort(files[i]);
+    }
+    if (st == NM_OK && !o->quiet) {
+        print_summary(dir, o, d->model, &s->cr, &s->res, &ir);
+        nm_run_muscles_print(o, d->model, &s->res.rec);
+    }
+    if (st == NM_OK && o->json)
+        printf("%s\n", text);
     cJSON_free(text);
     if (!o->exiting) {
         cJSON_Delete(j);

@@ -1,5 +1,5 @@
 /* neckmon core: errors, checked allocation, atomic writes, small path helpers */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE /* sync_file_range (Linux) */
 #include "neckmon/core.h"
 
 #include <ctype.h>
@@ -141,6 +141,45 @@ nm_status nm_atomic_commit(nm_atomic_file *af, nm_error *err)
         return nm_error_set(err, NM_ERR_IO, af->path, 0, NULL, "write failed");
     }
     return nm_atomic_rename(af->tmp, af->path, err);
+}
+
+nm_status nm_atomic_close(nm_atomic_file *af, nm_error *err)
+{
+    if (!af->fp)
+        return nm_error_set(err, NM_ERR_INTERNAL, af->path, 0, NULL, "file not open");
+    int bad = ferror(af->fp) || fflush(af->fp) != 0;
+#ifdef SYNC_FILE_RANGE_WRITE
+    if (!bad) // the disk starts on it now, while the caller goes on; nm_atomic_place_all waits
+        (void)sync_file_range(fileno(af->fp), 0, 0, SYNC_FILE_RANGE_WRITE);
+#endif
+    bad |= fclose(af->fp) != 0;
+    af->fp = NULL;
+    if (bad) {
+        remove(af->tmp);
+        return nm_error_set(err, NM_ERR_IO, af->path, 0, NULL, "write failed");
+    }
+    return NM_OK;
+}
+
+nm_status nm_atomic_place_all(nm_atomic_file *const *af, int n, nm_error *err)
+{
+    nm_status st = NM_OK;
+    int placed = 0;
+    for (int i = 0; i < n && st == NM_OK; i++) {
+        int fd = open(af[i]->tmp, O_RDONLY);
+        if (fd < 0 || fsync(fd) != 0)
+            st = nm_error_set(err, NM_ERR_IO, af[i]->path, 0, NULL, "cannot sync %s: %s",
+                              af[i]->tmp, strerror(errno));
+        if (fd >= 0)
+            close(fd);
+    }
+    for (; placed < n && st == NM_OK; placed++)
+        if (rename(af[placed]->tmp, af[placed]->path) != 0)
+            st = nm_error_set(err, NM_ERR_IO, af[placed]->path, 0, NULL, "cannot rename %s: %s",
+                              af[placed]->tmp, strerror(errno));
+    for (int i = placed; st != NM_OK && i < n; i++)
+        remove(af[i]->tmp);
+    return st;
 }
 
 nm_status nm_atomic_write_text(const char *path, const char *text, nm_error *err)

@@ -54,6 +54,10 @@ nm_status nm_timeseries_add(nm_timeseries_file *f, const nm_run_record *r, const
                             const nm_run_extras *x, nm_layout_part part, nm_error *err);
 /* the file onto its path (temporary name, fsync, rename); frees f, also on failure */
 nm_status nm_timeseries_finish(nm_timeseries_file *f, nm_error *err);
+/* the file written under its temporary name and closed, not synced nor renamed: af for
+ * nm_atomic_place_all (or nm_atomic_abort); frees f, also on failure */
+nm_status nm_timeseries_finish_unsynced(nm_timeseries_file *f, nm_atomic_file *af,
+                                        nm_error *err);
 /* close the file without writing it and free f (NULL: nothing) */
 void nm_timeseries_discard(nm_timeseries_file *f);
 

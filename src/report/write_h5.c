@@ -195,7 +195,8 @@ nm_status nm_timeseries_add(nm_timeseries_file *f, const nm_run_record *r, const
     return st;
 }
 
-nm_status nm_timeseries_finish(nm_timeseries_file *f, nm_error *err)
+nm_status nm_timeseries_finish_unsynced(nm_timeseries_file *f, nm_atomic_file *af,
+                                        nm_error *err)
 {
     h5_out o = {f->file, f->path, err, H5P_DEFAULT, H5P_DEFAULT};
     nm_status st = NM_OK;
@@ -209,20 +210,26 @@ nm_status nm_timeseries_finish(nm_timeseries_file *f, nm_error *err)
         st = nm_error_set(err, NM_ERR_NOMEM, f->path, 0, NULL, "out of memory");
     if (H5Fclose(f->file) < 0 && st == NM_OK)
         st = h5_fail(&o, NULL);
-    nm_atomic_file af;
-    if (st == NM_OK && (st = nm_atomic_open(&af, f->path, err)) == NM_OK) {
-        if (fwrite(image, 1, (size_t)n, af.fp) != (size_t)n) {
+    if (st == NM_OK && (st = nm_atomic_open(af, f->path, err)) == NM_OK) {
+        if (fwrite(image, 1, (size_t)n, af->fp) != (size_t)n) {
             int e = errno;
-            nm_atomic_abort(&af);
-            st = nm_error_set(err, NM_ERR_IO, f->path, 0, NULL, "cannot write %s: %s", af.tmp,
+            nm_atomic_abort(af);
+            st = nm_error_set(err, NM_ERR_IO, f->path, 0, NULL, "cannot write %s: %s", af->tmp,
                               strerror(e));
         } else {
-            st = nm_atomic_commit(&af, err); // synced, then renamed onto the target
+            st = nm_atomic_close(af, err);
         }
     }
     free(image);
     free(f);
     return st;
+}
+
+nm_status nm_timeseries_finish(nm_timeseries_file *f, nm_error *err)
+{
+    nm_atomic_file af, *one = &af;
+    nm_status st = nm_timeseries_finish_unsynced(f, &af, err);
+    return st == NM_OK ? nm_atomic_place_all(&one, 1, err) : st;
 }
 
 void nm_timeseries_discard(nm_timeseries_file *f)
