@@ -303,7 +303,12 @@ typedef struct {
     int *ext;      /* scratch of lu_factor, max(nu, 7) */
     double *Z;     /* nb blocks 7 x 6 */
     double *t, *w; /* scratch: nb x 7, nu */
-    double *cols;  /* scratch of the set-up: nb x 6 columns of 7 */
+    double *cols;  /* the set-up's Z columns: nb x 6 columns of 7 (Z_b's column k at 6 b + k),
+                      read by the solve */
+    double *ut;    /* the set-up's M_ux blocks of the coupled pairs, transposed (7 x 6 each: column
+                      k of the block contiguous), in row-block order, so that the solve's products
+                      go six rows at a time */
+    int *utj;      /* nb x nb: the column block of each, -1 ending a row block's list */
     const double **ma; /* nb x 6: the matrices, pivots and right-hand sides of lu_solve_multi */
     const int **mp;
     double **mb;
@@ -372,6 +377,21 @@ static int schur_setup(SUNLinearSolver LS, SUNMatrix A)
             for (int i = 0; i < NX; i++)
                 c->Z[NX * NU * b + NU * i + k] = cols[NU * b + k][i];
     memset(c->S, 0, (size_t)nu * nu * sizeof *c->S);
+    double *ut = c->ut;
+    for (int bi = 0; bi < nb; bi++) {
+        int *list = c->utj + nb * bi, n = 0;
+        for (int bj = 0; bj < nb; bj++) {
+            const double *U = nm_blockmat_acc(A, bi, bj);
+            if (!U)
+                continue;
+            for (int k = 0; k < NX; k++)
+                for (int r = 0; r < NU; r++)
+                    *ut++ = U[NB * r + k];
+            list[n++] = bj;
+        }
+        if (n < nb)
+            list[n] = -1;
+    }
     for (int bi = 0; bi < nb; bi++)
         for (int bj = 0; bj < nb; bj++) {
             const double *U = nm_blockmat_acc(A, bi, bj), *Z = c->Z + NX * NU * bj;
@@ -397,6 +417,7 @@ static int schur_setup(SUNLinearSolver LS, SUNMatrix A)
 static int schur_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol)
 {
     (void)tol;
+    (void)A; // its blocks as of the set-up: c->ut
     schur *c = SC(LS);
     int nb = c->nb;
     const double *bv = N_VGetArrayPointer(b);
@@ -412,26 +433,27 @@ static int schur_solve(SUNLinearSolver LS, SUNMatrix A, N_Vector x, N_Vector b, 
         tb[j] = t;
     }
     lu_solve_multi(ta, NX, tp, tb, nb);
-    for (int i = 0; i < nb; i++) { // w = bu - M_ux t
+    const double *ut = c->ut; // w = bu - M_ux t, each w[r]'s terms in the same order as before
+    for (int i = 0; i < nb; i++) {
         double *w = c->w + NU * i;
         memcpy(w, bv + NB * i + NX, NU * sizeof *w);
-        for (int j = 0; j < nb; j++) {
-            const double *U = nm_blockmat_acc(A, i, j), *t = c->t + NX * j;
-            if (!U)
-                continue;
+        const int *list = c->utj + nb * i;
+        for (int n = 0; n < nb && list[n] >= 0; n++, ut += NX * NU) {
+            const double *t = c->t + NX * list[n];
             for (int k = 0; k < NX; k++)
                 for (int r = 0; r < NU; r++)
-                    w[r] -= U[NB * r + k] * t[k];
+                    w[r] -= ut[NU * k + r] * t[k];
         }
     }
     lu_solve_band(c->S, c->nu, c->piv, c->lend, c->ustart, c->w);
-    for (int j = 0; j < nb; j++) { // x_j = t_j - Z_j u_j
-        const double *Z = c->Z + NX * NU * j, *u = c->w + NU * j, *t = c->t + NX * j;
+    const double (*zc)[NX] = (const double(*)[NX])c->cols; // Z's columns, as the set-up left them
+    for (int j = 0; j < nb; j++) { // x_j = t_j - Z_j u_j, column by column
+        const double *u = c->w + NU * j, *t = c->t + NX * j;
         double *xo = xv + NB * j;
         memcpy(xo, t, NX * sizeof *xo);
         for (int k = 0; k < NU; k++)
             for (int i = 0; i < NX; i++)
-                xo[i] -= Z[NU * i + k] * u[k];
+                xo[i] -= zc[NU * j + k][i] * u[k];
         memcpy(xo + NX, u, NU * sizeof *u);
     }
     return schur_flag(c, SUNLS_SUCCESS);
@@ -453,6 +475,8 @@ static void schur_content_free(schur *c)
     free(c->pivx);
     free(c->ext);
     free(c->Z);
+    free(c->ut);
+    free(c->utj);
     free(c->t);
     free(c->cols);
     free((void *)c->ma);
@@ -488,12 +512,15 @@ SUNLinearSolver nm_linsol_schur(int nbody, SUNContext sun)
     c->pivx = malloc(nb * NX * sizeof *c->pivx);
     c->ext = malloc((nu > NX ? nu : NX) * sizeof *c->ext);
     c->Z = malloc(nb * NX * NU * sizeof *c->Z);
+    c->ut = malloc(nb * nb * NX * NU * sizeof *c->ut);
+    c->utj = malloc(nb * nb * sizeof *c->utj);
     c->cols = malloc(nb * NX * NU * sizeof *c->cols);
     c->ma = malloc(nb * NU * sizeof *c->ma);
     c->mp = malloc(nb * NU * sizeof *c->mp);
     c->mb = malloc(nb * NU * sizeof *c->mb);
     c->t = malloc((nb * NX + nu) * sizeof *c->t);
-    SUNLinearSolver S = (c->S && c->piv && c->lend && c->Mxx && c->pivx && c->ext && c->Z && c->t &&
+    SUNLinearSolver S = (c->S && c->piv && c->lend && c->Mxx && c->pivx && c->ext && c->Z &&
+                         c->ut && c->utj && c->t &&
                          c->cols && c->ma && c->mp && c->mb)
                             ? SUNLinSolNewEmpty(sun) : NULL;
     if (!S) {
