@@ -71,6 +71,9 @@ nm_status nm_atomic_open(nm_atomic_file *af, const char *path, nm_error *err);
 nm_status nm_atomic_commit(nm_atomic_file *af, nm_error *err);
 /* text and a newline, atomically onto path */
 nm_status nm_atomic_write_text(const char *path, const char *text, nm_error *err);
+/* the same into af's temporary file, closed by nm_atomic_close, for nm_atomic_place_all */
+nm_status nm_atomic_write_text_unsynced(nm_atomic_file *af, const char *path, const char *text,
+                                        nm_error *err);
 /* close and remove the temporary file (after nm_atomic_close too) */
 void nm_atomic_abort(nm_atomic_file *af);
 /* flush and close, the temporary file kept for nm_atomic_place_all: the kernel starts writing

@@ -46,7 +46,8 @@ typedef struct {
     double joint_preload[NM_NJOINT][6];
     double joint_Ry[NM_NJOINT][9]; /* each joint frame's pitch by its tilt, from m at init */
     int joint_near[NM_NJOINT][6];  /* each joint curve's interval at the last evaluation */
-    unsigned char *lig_ruptured;   /* latched by sim at a ligament's e_fail root (take_roots) */
+    unsigned char *lig_ruptured;   /* latched by sim when a ligament reaches e_fail (sim.c,
+                                      take_crossing) */
     /* muscles (m->nmus each): the activation is an input (set before nm_dyn_forces; 0 until set),
      * the path length, its lengthening rate and the tension are outputs */
     double *mus_act, *mus_length, *mus_rate, *mus_force;

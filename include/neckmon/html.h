@@ -54,6 +54,10 @@ nm_status nm_html_print(const nm_html_sources *src, FILE *fp, nm_error *err);
 
 /* the page written atomically to path */
 nm_status nm_html_write(const nm_html_sources *src, const char *path, nm_error *err);
+/* the page into af's temporary file beside path, closed by nm_atomic_close, for
+ * nm_atomic_place_all */
+nm_status nm_html_write_unsynced(const nm_html_sources *src, const char *path,
+                                 nm_atomic_file *af, nm_error *err);
 
 /* s onto fp with & < > " escaped, for HTML text and attribute values (s may be NULL) */
 void nm_html_escape(FILE *fp, const char *s);

@@ -6,7 +6,6 @@
  * --mat), DIR/report.html and DIR/report.json (each atomically, report.json last).
  * DESIGN.md "Drive modes". */
 #include <cjson/cJSON.h>
-#include <errno.h>
 #include <limits.h>
 #include <math.h>
 #include <pthread.h>
@@ -748,22 +747,6 @@ static char *with_output_s(char *text, double output_s)
     return out;
 }
 
-// report.json's text into af, closed, not yet synced; the text is left to the caller
-static nm_status report_unsynced(const char *dir, const char *text, nm_atomic_file *af,
-                                 nm_error *err)
-{
-    char path[PATH_MAX + 64];
-    snprintf(path, sizeof path, "%s/report.json", dir);
-    nm_status st = nm_atomic_open(af, path, err);
-    if (st != NM_OK)
-        return st;
-    if (fputs(text, af->fp) == EOF || fputc('\n', af->fp) == EOF) {
-        nm_atomic_abort(af);
-        return nm_error_set(err, NM_ERR_IO, path, 0, NULL, "write failed: %s", strerror(errno));
-    }
-    return nm_atomic_close(af, err);
-}
-
 /* the files: the writer starts on timeseries.h5 (and results.mat) as soon as the simulation is
  * done, while this thread builds the report and assesses the injuries (into the report and,
  * for the ligaments' crossings, the files) and writes report.html, then prints report.json
@@ -796,15 +779,7 @@ static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const ch
         char path[PATH_MAX + 64];
         nm_html_sources hs = {j, &s->res.rec, d->model, &s->set, &s->cr};
         snprintf(path, sizeof path, "%s/report.html", dir);
-        if ((st = nm_atomic_open(&html, path, err)) == NM_OK) {
-            if ((st = nm_html_print(&hs, html.fp, err)) != NM_OK) {
-                nm_atomic_abort(&html);
-                if (!err->file[0])
-                    snprintf(err->file, sizeof err->file, "%.*s", (int)sizeof err->file - 1, path);
-            } else if ((st = nm_atomic_close(&html, err)) == NM_OK) {
-                have_html = 1;
-            }
-        }
+        have_html = (st = nm_html_write_unsynced(&hs, path, &html, err)) == NM_OK;
     }
     char *text = NULL;
     if (st == NM_OK && !(text = cJSON_Print(j)))
@@ -819,8 +794,11 @@ static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const ch
     if (st == NM_OK && !(text = with_output_s(text, s->tm.output)))
         st = nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory writing the report");
     int have_json = 0;
-    if (st == NM_OK && (st = report_unsynced(dir, text, &json, err)) == NM_OK)
-        have_json = 1;
+    if (st == NM_OK) {
+        char path[PATH_MAX + 64];
+        snprintf(path, sizeof path, "%s/report.json", dir);
+        have_json = (st = nm_atomic_write_text_unsynced(&json, path, text, err)) == NM_OK;
+    }
     if (have_html)
         files[nfiles++] = &html;
     if (w->h5_written)

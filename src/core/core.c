@@ -131,16 +131,8 @@ nm_status nm_atomic_open(nm_atomic_file *af, const char *path, nm_error *err)
 
 nm_status nm_atomic_commit(nm_atomic_file *af, nm_error *err)
 {
-    if (!af->fp)
-        return nm_error_set(err, NM_ERR_INTERNAL, af->path, 0, NULL, "file not open");
-    int bad = ferror(af->fp) || fflush(af->fp) != 0; // nm_atomic_rename syncs it to disk
-    bad |= fclose(af->fp) != 0;
-    af->fp = NULL;
-    if (bad) {
-        remove(af->tmp);
-        return nm_error_set(err, NM_ERR_IO, af->path, 0, NULL, "write failed");
-    }
-    return nm_atomic_rename(af->tmp, af->path, err);
+    nm_status st = nm_atomic_close(af, err);
+    return st == NM_OK ? nm_atomic_rename(af->tmp, af->path, err) : st; // synced there
 }
 
 nm_status nm_atomic_close(nm_atomic_file *af, nm_error *err)
@@ -182,17 +174,24 @@ nm_status nm_atomic_place_all(nm_atomic_file *const *af, int n, nm_error *err)
     return st;
 }
 
+nm_status nm_atomic_write_text_unsynced(nm_atomic_file *af, const char *path, const char *text,
+                                        nm_error *err)
+{
+    nm_status st = nm_atomic_open(af, path, err);
+    if (st != NM_OK)
+        return st;
+    if (fputs(text, af->fp) == EOF || fputc('\n', af->fp) == EOF) {
+        nm_atomic_abort(af);
+        return nm_error_set(err, NM_ERR_IO, path, 0, NULL, "write failed: %s", strerror(errno));
+    }
+    return nm_atomic_close(af, err);
+}
+
 nm_status nm_atomic_write_text(const char *path, const char *text, nm_error *err)
 {
     nm_atomic_file af;
-    nm_status st = nm_atomic_open(&af, path, err);
-    if (st != NM_OK)
-        return st;
-    if (fputs(text, af.fp) == EOF || fputc('\n', af.fp) == EOF) {
-        nm_atomic_abort(&af);
-        return nm_error_set(err, NM_ERR_IO, path, 0, NULL, "write failed: %s", strerror(errno));
-    }
-    return nm_atomic_commit(&af, err);
+    nm_status st = nm_atomic_write_text_unsynced(&af, path, text, err);
+    return st == NM_OK ? nm_atomic_rename(af.tmp, af.path, err) : st;
 }
 
 long nm_text_line(const char *text, size_t len, const char *at)

@@ -310,16 +310,7 @@ static void ligaments_load(nm_dyn *d)
         nm_dyn_body_points(d, b, t.boff[b], t.boff[b + 1], t.p[0], t.p[1], t.p[2], t.arm[0],
                            t.arm[1], t.arm[2], t.x[0], t.x[1], t.x[2], t.xd[0], t.xd[1],
                            t.xd[2]);
-    for (int i = 0; i < n; i++) {
-        int a = t.pa[i], b = t.pb[i];
-        double s[3];
-        for (int c = 0; c < 3; c++) {
-            s[c] = t.x[c][b] - t.x[c][a];
-            t.s[c][i] = s[c];
-            t.sd[c][i] = t.xd[c][b] - t.xd[c][a];
-        }
-        t.s2[i] = v3_dot(s, s);
-    }
+    nm_dyn_segments(n, t.pa, t.pb, t.x, t.xd, t.s, t.sd, t.s2);
     ligament_lengths(n, t.s2, t.s[0], t.s[1], t.s[2], t.sd[0], t.sd[1], t.sd[2], t.l0,
                      d->lig_length, d->lig_rate, d->lig_strain, t.u[0], t.u[1], t.u[2]);
     for (int i = 0; i < n; i++)

@@ -46,6 +46,23 @@ static inline void nm_dyn_body_points(const nm_dyn *d, int b, int lo, int hi,
     }
 }
 
+/* the n segments of a point table (one coordinate an array), segment j from point a[j] to b[j]:
+ * their vectors s, the vectors' rates of change sd and their squared lengths s2 */
+static inline void nm_dyn_segments(int n, const int *a, const int *b, double *const *x,
+                                   double *const *xd, double *const *s, double *const *sd,
+                                   double *s2)
+{
+    for (int j = 0; j < n; j++) {
+        double v[3];
+        for (int c = 0; c < 3; c++) {
+            v[c] = x[c][b[j]] - x[c][a[j]];
+            s[c][j] = v[c];
+            sd[c][j] = xd[c][b[j]] - xd[c][a[j]];
+        }
+        s2[j] = v3_dot(v, v);
+    }
+}
+
 /* add force f (world) applied at world point x to body b (dyn.c) */
 void nm_dyn_apply(nm_dyn *d, int b, const double f[3], const double x[3]);
 /* every muscle's loads: its path's length and rate, the tension, the pull of every segment on

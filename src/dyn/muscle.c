@@ -207,22 +207,6 @@ static void points_pass(const nm_dyn *d, const mus_tables *t)
                            t->xd[1], t->xd[2]);
 }
 
-// every segment's vector, its rate of change and its squared length
-static void segments_pass(const mus_tables *t)
-{
-    for (int j = 0; j < t->nseg; j++) {
-        int a = t->sa[j], b = t->sb[j];
-        double s[3], sd[3];
-        for (int c = 0; c < 3; c++) {
-            s[c] = t->x[c][b] - t->x[c][a];
-            sd[c] = t->xd[c][b] - t->xd[c][a];
-            t->s[c][j] = s[c];
-            t->sd[c][j] = sd[c];
-        }
-        t->s2[j] = v3_dot(s, s);
-    }
-}
-
 // the n segments' lengths, directions and lengthening rates, four at a time
 static void segment_lengths(int n, const double *restrict s2, const double *restrict sx,
                             const double *restrict sy, const double *restrict sz,
@@ -297,7 +281,7 @@ void nm_dyn_muscles_load(nm_dyn *d)
     mus_tables t = tables(d);
     if (any) { // removed, or no muscles in this run: nothing to compute
         points_pass(d, &t);
-        segments_pass(&t);
+        nm_dyn_segments(t.nseg, t.sa, t.sb, t.x, t.xd, t.s, t.sd, t.s2);
         lengths_pass(&t);
     }
     for (int i = 0; i < n; i++) {

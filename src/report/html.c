@@ -528,17 +528,24 @@ nm_status nm_html_print(const nm_html_sources *src, FILE *fp, nm_error *err)
     return NM_OK;
 }
 
-nm_status nm_html_write(const nm_html_sources *src, const char *path, nm_error *err)
+nm_status nm_html_write_unsynced(const nm_html_sources *src, const char *path,
+                                 nm_atomic_file *af, nm_error *err)
 {
-    nm_atomic_file af;
-    nm_status st = nm_atomic_open(&af, path, err);
+    nm_status st = nm_atomic_open(af, path, err);
     if (st != NM_OK)
         return st;
-    if ((st = nm_html_print(src, af.fp, err)) != NM_OK) {
-        nm_atomic_abort(&af);
+    if ((st = nm_html_print(src, af->fp, err)) != NM_OK) {
+        nm_atomic_abort(af);
         if (err && !err->file[0])
             snprintf(err->file, sizeof err->file, "%s", path);
         return st;
     }
-    return nm_atomic_commit(&af, err);
+    return nm_atomic_close(af, err);
+}
+
+nm_status nm_html_write(const nm_html_sources *src, const char *path, nm_error *err)
+{
+    nm_atomic_file af;
+    nm_status st = nm_html_write_unsynced(src, path, &af, err);
+    return st == NM_OK ? nm_atomic_rename(af.tmp, af.path, err) : st;
 }

@@ -227,9 +227,9 @@ nm_status nm_timeseries_finish_unsynced(nm_timeseries_file *f, nm_atomic_file *a
 
 nm_status nm_timeseries_finish(nm_timeseries_file *f, nm_error *err)
 {
-    nm_atomic_file af, *one = &af;
+    nm_atomic_file af;
     nm_status st = nm_timeseries_finish_unsynced(f, &af, err);
-    return st == NM_OK ? nm_atomic_place_all(&one, 1, err) : st;
+    return st == NM_OK ? nm_atomic_rename(af.tmp, af.path, err) : st;
 }
 
 void nm_timeseries_discard(nm_timeseries_file *f)

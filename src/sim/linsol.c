@@ -376,23 +376,11 @@ static int schur_setup(SUNLinearSolver LS, SUNMatrix A)
         for (int k = 0; k < NU; k++)
             for (int i = 0; i < NX; i++)
                 c->Z[NX * NU * b + NU * i + k] = cols[NU * b + k][i];
+    // S = M_uu - M_ux Z over the coupled pairs, and their M_ux transposed for the solve
     memset(c->S, 0, (size_t)nu * nu * sizeof *c->S);
     double *ut = c->ut;
     for (int bi = 0; bi < nb; bi++) {
         int *list = c->utj + nb * bi, n = 0;
-        for (int bj = 0; bj < nb; bj++) {
-            const double *U = nm_blockmat_acc(A, bi, bj);
-            if (!U)
-                continue;
-            for (int k = 0; k < NX; k++)
-                for (int r = 0; r < NU; r++)
-                    *ut++ = U[NB * r + k];
-            list[n++] = bj;
-        }
-        if (n < nb)
-            list[n] = -1;
-    }
-    for (int bi = 0; bi < nb; bi++)
         for (int bj = 0; bj < nb; bj++) {
             const double *U = nm_blockmat_acc(A, bi, bj), *Z = c->Z + NX * NU * bj;
             if (!U)
@@ -405,7 +393,14 @@ static int schur_setup(SUNLinearSolver LS, SUNMatrix A)
                     for (int k = 0; k < NU; k++)
                         Srow[k] -= Mux[i] * Z[NU * i + k];
             }
+            for (int k = 0; k < NX; k++)
+                for (int r = 0; r < NU; r++)
+                    *ut++ = U[NB * r + k];
+            list[n++] = bj;
         }
+        if (n < nb)
+            list[n] = -1;
+    }
     if (lu_factor(c->S, nu, c->piv, c->ext))
         return schur_flag(c, SUNLS_LUFACT_FAIL);
     transpose(c->S, nu);

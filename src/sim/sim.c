@@ -634,8 +634,8 @@ static int crossing_instant(nm_sim *s, int i, double level, double ta, double ea
             double frac = fabs(thi - tlo) / ttol;
             tmid = thi - (frac > 5.0 ? 0.1 : 0.5 / frac) * (thi - tlo);
         }
-        if (CVodeGetDky(s->cvode, tmid, 0, s->yi) != CV_SUCCESS ||
-            watched_strains(s, tmid, Y, i, s->ev_e) != 0)
+        if (CVodeGetDky(s->cvode, tmid, 0, s->yi) != CV_SUCCESS || // into ev_e[i], which
+            watched_strains(s, tmid, Y, i, s->ev_e) != 0)           // find_crossing sets after
             return -1;
         double e = s->ev_e[i], gmid = e - level;
         sideprev = side;
@@ -1042,10 +1042,10 @@ static nm_status advance(nm_sim *s, double tk, nm_error *err)
         nm_status st = take_crossings(s, tk, &restarted, err);
         if (st != NM_OK)
             return st;
-        if (!restarted && s->root_tn >= tk)
-            break;
         if (restarted)
-            continue; // the crossings of the restarted step are searched again
+            continue; // at the rupture's instant, nothing pending: the next step
+        if (s->root_tn >= tk)
+            break;
         if (++steps > s->opt.max_steps)
             return solver_failed(s, s->root_tn, CV_TOO_MUCH_WORK, err);
         int flag = CVode(s->cvode, tk, s->y, &tret, CV_ONE_STEP);

@@ -1,7 +1,7 @@
 /* Limit crossings, found on the integrator's interpolant of each step (src/sim): the first
- * upward crossing of a strain level lands on the analytic instant; only the first crossing counts; every ligament's failure
- * strain is watched, and under progressive rupture a failed ligament stops carrying load and
- * the motion changes. */
+ * upward crossing of a strain level lands on the analytic instant; only the first crossing
+ * counts; every ligament's failure strain is watched, and under progressive rupture a failed
+ * ligament stops carrying load and the motion changes. */
 #include <math.h>
 
 #include "neckmon/kin.h"
@@ -150,7 +150,8 @@ static void check_levels(const double *each, int k, int *crossed, int *failed, i
     nm_sim_stats st;
     nm_sim_get_stats(s, &st);
     assert_true(st.root_returns >= 1);
-    assert_true(st.root_evals > st.steps);
+    // one evaluation of every strain per step and at the start, and a search for each crossing
+    assert_true(st.root_evals >= st.steps + 1 + st.root_returns);
     nm_sim_free(s);
     nm_model_free(m);
 }
