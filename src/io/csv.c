@@ -17,6 +17,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "core/decimal.h"
 #include "neckmon/io.h"
 
 #define CSV_MAX_COLS 4096
@@ -102,6 +103,8 @@ static int parse_number(const char *s, double *v)
 {
     if (!*s)
         return -1;
+    if (nm_decimal_fast(s, strlen(s), v))
+        return 0; // the common case: the value strtod gives, without strtod
     char *end;
     errno = 0;
     *v = strtod(s, &end);

@@ -26,8 +26,8 @@
  *   reading; a mismatch is a warning, as is a 'Data status' other than ok.
  * - Filter class: the numeric 'Channel frequency class' wins over the code's filter letter
  *   (a writer that filtered after the code was given records the class there).
- * - Numbers go through strtod, so the C locale's '.' decimal point is assumed (the library
- *   never calls setlocale).
+ * - Numbers are read as strtod reads them (most by nm_decimal_fast, exactly the same value), so
+ *   the C locale's '.' decimal point is assumed (the library never calls setlocale).
  */
 #include <ctype.h>
 #include <dirent.h>
@@ -41,6 +41,7 @@
 #include <strings.h>
 #include <sys/stat.h>
 
+#include "core/decimal.h"
 #include "isomme_internal.h"
 #include "neckmon/channel.h"
 #include "neckmon/core.h"
@@ -159,6 +160,8 @@ static int parse_number(span v, double *x)
 {
     char b[128];
     v = span_trim(v);
+    if (v.n < sizeof b && nm_decimal_fast(v.s, v.n, x))
+        return NUM_OK; // the common case: the value strtod gives, without strtod
     if (spells_nonfinite(v))
         return NUM_NONFINITE;
     if (v.n == 0 || v.n >= sizeof b)
