@@ -139,16 +139,82 @@ static nm_status h5_attr_int(void *ctx, const char *path, const char *key, int v
 
 /* ================================================================ the file in stages */
 
+/* superblock versions 0 and 1 (HDF5 file format specification, "Superblock"): after the
+ * signature (8 bytes), the version (byte 8) and eleven bytes of versions, sizes and node
+ * widths, the file consistency flags, 4 bytes */
+#define SUPER_FLAGS_OFF 20
+#define SUPER_FLAGS_END 24
+
+/* the core driver's buffer, as its allocation callbacks leave it (H5Pset_file_image_callbacks) */
+typedef struct {
+    void *mem;
+    size_t size;
+} core_buffer;
+
 struct nm_timeseries_file {
     hid_t file;
+    core_buffer core; /* the file's image in memory: written from here, not copied */
     char path[1200]; /* the target */
     char tmp[1200];  /* the in-memory file's name: the temporary one, which does not exist yet
                         (the core driver would read an existing file in) */
 };
 
-/* HDF5 initialised and the file made in memory by the core driver, without a backing store
- * (one allocation of 4 MiB steps: a 300 ms, 2 kHz test's 2.7 MB in one), some hundred datasets
+/* HDF5 initialised and the file made in memory by the core driver, without a backing store, its
+ * buffer allocated through callbacks that keep its address (one allocation of 4 MiB steps: a 300 ms, 2 kHz test's 2.7 MB in one), some hundred datasets
  * and attributes without a write each; nm_timeseries_finish writes its image out */
+static void *core_malloc(size_t size, H5FD_file_image_op_t op, void *udata)
+{
+    (void)op;
+    core_buffer *b = udata;
+    b->mem = malloc(size);
+    b->size = b->mem ? size : 0;
+    return b->mem;
+}
+
+static void *core_realloc(void *ptr, size_t size, H5FD_file_image_op_t op, void *udata)
+{
+    (void)op;
+    core_buffer *b = udata;
+    void *p = realloc(ptr, size);
+    if (p || size == 0) {
+        b->mem = p;
+        b->size = p ? size : 0;
+    }
+    return p;
+}
+
+static void *core_memcpy(void *dst, const void *src, size_t size, H5FD_file_image_op_t op,
+                         void *udata)
+{
+    (void)op;
+    (void)udata;
+    return memcpy(dst, src, size);
+}
+
+static herr_t core_free(void *ptr, H5FD_file_image_op_t op, void *udata)
+{
+    (void)op;
+    core_buffer *b = udata;
+    if (ptr == b->mem) {
+        b->mem = NULL;
+        b->size = 0;
+    }
+    free(ptr);
+    return 0;
+}
+
+/* the property list's copies of the callbacks' data all point to the one core_buffer */
+static void *core_udata_copy(void *udata)
+{
+    return udata;
+}
+
+static herr_t core_udata_free(void *udata)
+{
+    (void)udata;
+    return 0;
+}
+
 nm_status nm_timeseries_begin(const char *path, nm_timeseries_file **out, nm_error *err)
 {
     *out = NULL;
@@ -161,7 +227,10 @@ nm_status nm_timeseries_begin(const char *path, nm_timeseries_file **out, nm_err
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL); // the first HDF5 call initialises the library
     hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
     f->file = -1;
-    if (fapl >= 0 && H5Pset_fapl_core(fapl, (size_t)4 << 20, 0) >= 0)
+    H5FD_file_image_callbacks_t cb = {core_malloc,  core_memcpy,     core_realloc, core_free,
+                                      core_udata_copy, core_udata_free, &f->core};
+    if (fapl >= 0 && H5Pset_fapl_core(fapl, (size_t)4 << 20, 0) >= 0 &&
+        H5Pset_file_image_callbacks(fapl, &cb) >= 0)
         f->file = H5Fcreate(f->tmp, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
     if (fapl >= 0)
         H5Pclose(fapl);
@@ -201,17 +270,33 @@ nm_status nm_timeseries_finish_unsynced(nm_timeseries_file *f, nm_atomic_file *a
     h5_out o = {f->file, f->path, err, H5P_DEFAULT, H5P_DEFAULT};
     nm_status st = NM_OK;
     /* the image is what the core driver holds once the metadata HDF5 still caches (object
-     * headers, the superblock's end of file) is flushed into it */
+     * headers, the superblock's end of file) is flushed into it: its first n bytes, with the
+     * superblock's file consistency flags cleared, as H5Fget_file_image leaves them in its copy
+     * (the open file's flags say "open for writing"). Written from the driver's own buffer
+     * before the file is closed (which frees it), the superblock's first bytes from a patched
+     * copy; the image is copied out by H5Fget_file_image only where that would not do: a
+     * superblock of another version than 0 or 1 (whose flags sit elsewhere, under a checksum),
+     * or a buffer shorter than the image (the library reads zeros past its end) */
     ssize_t n = H5Fflush(f->file, H5F_SCOPE_LOCAL) < 0 ? -1 : H5Fget_file_image(f->file, NULL, 0);
-    void *image = n > 0 ? malloc((size_t)n) : NULL;
-    if (n <= 0 || (image && H5Fget_file_image(f->file, image, (size_t)n) != n))
+    unsigned char head[SUPER_FLAGS_END];
+    const unsigned char *bytes = f->core.mem;
+    void *image = NULL;
+    if (n <= 0) {
         st = h5_fail(&o, NULL);
-    else if (!image)
-        st = nm_error_set(err, NM_ERR_NOMEM, f->path, 0, NULL, "out of memory");
-    if (H5Fclose(f->file) < 0 && st == NM_OK)
-        st = h5_fail(&o, NULL);
+    } else if (!bytes || (size_t)n > f->core.size || n < SUPER_FLAGS_END || bytes[8] > 1) {
+        if (!(image = malloc((size_t)n)))
+            st = nm_error_set(err, NM_ERR_NOMEM, f->path, 0, NULL, "out of memory");
+        else if (H5Fget_file_image(f->file, image, (size_t)n) != n)
+            st = h5_fail(&o, NULL);
+        bytes = image;
+    } else {
+        memcpy(head, bytes, sizeof head);
+        memset(head + SUPER_FLAGS_OFF, 0, SUPER_FLAGS_END - SUPER_FLAGS_OFF);
+    }
     if (st == NM_OK && (st = nm_atomic_open(af, f->path, err)) == NM_OK) {
-        if (fwrite(image, 1, (size_t)n, af->fp) != (size_t)n) {
+        size_t k = image ? 0 : sizeof head;
+        if ((k && fwrite(head, 1, k, af->fp) != k) ||
+            fwrite(bytes + k, 1, (size_t)n - k, af->fp) != (size_t)n - k) {
             int e = errno;
             nm_atomic_abort(af);
             st = nm_error_set(err, NM_ERR_IO, f->path, 0, NULL, "cannot write %s: %s", af->tmp,
@@ -219,6 +304,10 @@ nm_status nm_timeseries_finish_unsynced(nm_timeseries_file *f, nm_atomic_file *a
         } else {
             st = nm_atomic_close(af, err);
         }
+    }
+    if (H5Fclose(f->file) < 0 && st == NM_OK) {
+        nm_atomic_abort(af); // written, but HDF5 reports a failure: no file
+        st = h5_fail(&o, NULL);
     }
     free(image);
     free(f);
