@@ -1,7 +1,10 @@
 /* Benchmark: the whole `neckmon run` on an NBDL 12 g volunteer test, import to report.
  *
  * Runs build/neckmon run INPUT -o TMP --quiet REPEATS times as a child process (what a user
- * waits for, process start-up and library loading included), and prints the median wall time
+ * waits for, process start-up and library loading included), twice: with the model taken from
+ * the cache of loaded models (src/model/cache.c; a first run, not counted, fills it: what every
+ * run after the first sees) and with NECKMON_CACHE=off (the deck parsed every time: a first
+ * run's figure, less the entry's writing). For each it prints the median wall time
  * and the median of each stage neckmon reports in report.json "timing" (import, filter and
  * criteria, kinematics, simulation, output; loading the model deck and tables before them), with the solver's statistics of the last run.
  * Usage: bench_run [INPUT] [REPEATS] [NECKMON] [--threads N] (passed on to the run) */
@@ -62,21 +65,19 @@ static double run_once(const char *bin, const char *input, const char *dir)
     return now() - t0;
 }
 
-int main(int argc, char **argv)
+/* rep runs into dir, their medians printed under label; cache: NECKMON_CACHE for the runs (a
+ * folder, filled by one run first that is not counted, or "off"). 1 if a run failed */
+static int bench(const char *bin, const char *input, const char *dir, int rep, const char *cache,
+                 const char *label)
 {
-    const char *input = argc > 1 ? argv[1] : "dummy_inputs/isomme/NBDL_12g_1607";
-    int rep = argc > 2 ? atoi(argv[2]) : 31;
-    const char *bin = argc > 3 ? argv[3] : "build/neckmon";
-    if (argc > 5 && strcmp(argv[4], "--threads") == 0)
-        threads = argv[5];
-    if (rep < 1 || rep > MAXREP)
-        rep = 31;
-    char dir[] = "/tmp/nm_bench_run_XXXXXX", report[64];
-    if (!mkdtemp(dir)) {
-        perror("mkdtemp");
+    char report[96];
+    snprintf(report, sizeof report, "%s/report.json", dir);
+    setenv("NECKMON_CACHE", cache, 1);
+    int warm = strcmp(cache, "off") != 0;
+    if (warm && run_once(bin, input, dir) < 0) { // the cache's entry
+        fprintf(stderr, "bench_run: '%s run %s' failed\n", bin, input);
         return 1;
     }
-    snprintf(report, sizeof report, "%s/report.json", dir);
     static double wall[MAXREP], stage[NSTAGE][MAXREP];
     cJSON *last = NULL;
     for (int r = 0; r < rep; r++) {
@@ -103,8 +104,14 @@ int main(int argc, char **argv)
             }
             stage[s][r] = v->valuedouble;
         }
+        const cJSON *mc = cJSON_GetObjectItem(tm, "model_cache");
+        if (!cJSON_IsString(mc) || strcmp(mc->valuestring, warm ? "hit" : "off") != 0) {
+            fprintf(stderr, "bench_run: run %d: model_cache %s, expected %s\n", r,
+                    cJSON_IsString(mc) ? mc->valuestring : "missing", warm ? "hit" : "off");
+            return 1;
+        }
     }
-    printf("neckmon run %s: median of %d runs as a child process\n", input, rep);
+    printf("neckmon run %s, %s: median of %d runs as a child process\n", input, label, rep);
     printf("  %-22s %8.1f ms\n", "whole run (wall)", 1e3 * median(wall, rep));
     double sum = 0;
     for (int s = 0; s < NSTAGE; s++) {
@@ -123,10 +130,26 @@ int main(int argc, char **argv)
     }
     printf("\n");
     cJSON_Delete(last);
-    char path[96];
-    snprintf(path, sizeof path, "%s/timeseries.h5", dir);
-    unlink(path);
-    unlink(report);
-    rmdir(dir);
     return 0;
+}
+
+int main(int argc, char **argv)
+{
+    const char *input = argc > 1 ? argv[1] : "dummy_inputs/isomme/NBDL_12g_1607";
+    int rep = argc > 2 ? atoi(argv[2]) : 31;
+    const char *bin = argc > 3 ? argv[3] : "build/neckmon";
+    if (argc > 5 && strcmp(argv[4], "--threads") == 0)
+        threads = argv[5];
+    if (rep < 1 || rep > MAXREP)
+        rep = 31;
+    char dir[] = "/tmp/nm_bench_run_XXXXXX", cache[64], cmd[96];
+    if (!mkdtemp(dir)) {
+        perror("mkdtemp");
+        return 1;
+    }
+    snprintf(cache, sizeof cache, "%s/cache", dir);
+    int rc = bench(bin, input, dir, rep, cache, "model from the cache (every run after the first)") ||
+             bench(bin, input, dir, rep, "off", "without the model cache (NECKMON_CACHE=off)");
+    snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
+    return system(cmd) != 0 || rc;
 }

@@ -2,6 +2,9 @@
 # Run every test binary; print one cmocka summary per binary and a closing total line.
 # Usage: tools/run_tests.sh BUILD_DIR TEST_BIN...
 build=$1; shift
+# the runs' cache of loaded models in the build folder, not the user's (README "The model cache")
+case "$build" in /*) NECKMON_CACHE="$build/model-cache" ;; *) NECKMON_CACHE="$(pwd)/$build/model-cache" ;; esac
+export NECKMON_CACHE
 passed=0; failed=0; failed_bins=""
 for t in "$@"; do
     out=$("$t" 2>&1); rc=$?

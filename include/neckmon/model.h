@@ -168,6 +168,14 @@ typedef struct {
 
 /* read, check and convert a deck; errors name the element and the field */
 nm_status nm_model_load(const char *path, nm_model **model, nm_error *err);
+/* the same through a cache of loaded models in the folder dir (NULL or "": none, as
+ * nm_model_load): the deck and its muscle file are read and checksummed as always, and where dir
+ * holds this executable's model of that deck path, deck text and muscle file, the model is
+ * taken from it instead of parsed and built (the same to the last bit); otherwise the deck is
+ * loaded and its entry written (a failure to write it is ignored). *from_cache (may be NULL):
+ * 1 if the model came from the cache (src/model/cache.c) */
+nm_status nm_model_load_cached(const char *path, const char *dir, nm_model **model,
+                               int *from_cache, nm_error *err);
 /* the same from JSON text (tests, fuzzing); name appears in errors */
 nm_status nm_model_parse(const char *json, size_t len, const char *name, nm_model **model,
                          nm_error *err);

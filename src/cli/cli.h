@@ -27,6 +27,11 @@ int nm_cli_number(const char *s, double *out);
 int nm_cli_find_data(const char *subdir, const char *name, const char *given, char *out, size_t n,
                      char *tried, size_t tn);
 
+/* the folder of the cache of loaded models (nm_model_load_cached) into out: $NECKMON_CACHE if
+ * set ("off" or "": no cache, NULL), else $XDG_CACHE_HOME/neckmon, else $HOME/.cache/neckmon;
+ * NULL when there is none */
+const char *nm_cli_cache_dir(char *out, size_t n);
+
 /* the subcommands */
 /* heap set-up against page faults, first thing in main (mem.c) */
 void nm_cli_memory_setup(void);

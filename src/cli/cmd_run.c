@@ -223,6 +223,7 @@ typedef nm_drive_result run_result;
 /* wall time of each stage, s */
 typedef struct {
     double load, import, criteria, kinematics, simulation, output;
+    int model_cache; /* nm_run_data's */
 } run_timing;
 
 
@@ -402,8 +403,12 @@ static cJSON *report_json(const run_opts *o, const char *model_path, const nm_mo
     cJSON_AddStringToObject(tj, "note", "wall time of each stage in s; output is from the end "
                             "of the simulation until timeseries.h5 (and results.mat with --mat) "
                             "are written, report.html meanwhile; report.json is written after, "
-                            "then the three files are synced to disk together");
+                            "then the three files are synced to disk together; model_cache: the "
+                            "model deck parsed (off: no cache; miss: then cached) or taken from "
+                            "the cache of loaded models (hit)");
     cJSON_AddNumberToObject(tj, "load_model_tables_s", tm->load);
+    static const char *CACHE[3] = {"off", "miss", "hit"}; // the model: parsed (and cached), or not
+    cJSON_AddStringToObject(tj, "model_cache", CACHE[tm->model_cache]);
     cJSON_AddNumberToObject(tj, "import_s", tm->import);
     cJSON_AddNumberToObject(tj, "filter_criteria_s", tm->criteria);
     cJSON_AddNumberToObject(tj, "kinematics_s", tm->kinematics);
@@ -523,7 +528,11 @@ nm_status nm_run_data_load(const nm_run_opts *o, nm_run_data *d, nm_error *err)
                             tried);
     struct timespec t0;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    nm_status st = nm_model_load(d->model_path, &d->model, err);
+    char cache[PATH_MAX];
+    const char *cache_dir = nm_cli_cache_dir(cache, sizeof cache);
+    int cached = 0;
+    nm_status st = nm_model_load_cached(d->model_path, cache_dir, &d->model, &cached, err);
+    d->model_cache = cached ? 2 : cache_dir ? 1 : 0;
     if (st == NM_OK && (st = nm_criteria_tables_load(tpath, &d->tab, err)) == NM_OK)
         d->have_tab = 1;
     if (st == NM_OK)
@@ -832,9 +841,14 @@ static nm_status run_test(const nm_run_opts *o, const nm_run_data *d, const char
     run_state s;
     memset(&s, 0, sizeof s);
     s.tm.load = d->load_s;
-    /* the HDF5 and MAT importers call HDF5, which the writer may still be setting up (whatever
-     * the input's name says: the importers look at the content; by now the writer is done) */
-    writer_wait_setup(w);
+    s.tm.model_cache = d->model_cache;
+    /* the HDF5 and MAT importers call HDF5, which the writer may still be setting up: they
+     * wait for it. The ISO-MME and CSV readers (a folder, .mme, .chn, .001 ..., .csv, .txt:
+     * nm_read_channels picks the reader by the path) and everything after them on this thread
+     * leave HDF5 to the writer, so those runs go on while HDF5 starts up */
+    nm_format fmt = nm_format_from_path(o->input);
+    if (fmt != NM_FMT_ISOMME && fmt != NM_FMT_CSV)
+        writer_wait_setup(w);
     struct timespec t0;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     nm_status st = nm_read_channels(o->input, o->map, &s.set, err);

@@ -28,6 +28,20 @@ static void exe_dir(char *buf, size_t n)
     }
 }
 
+const char *nm_cli_cache_dir(char *out, size_t n)
+{
+    const char *env = getenv("NECKMON_CACHE"), *xdg = getenv("XDG_CACHE_HOME"),
+               *home = getenv("HOME");
+    if (env)
+        return *env && strcmp(env, "off") != 0 && snprintf(out, n, "%s", env) < (int)n ? out
+                                                                                      : NULL;
+    if (xdg && xdg[0] == '/') // the XDG base directory specification: absolute paths only
+        return snprintf(out, n, "%s/neckmon", xdg) < (int)n ? out : NULL;
+    if (home && home[0] == '/')
+        return snprintf(out, n, "%s/.cache/neckmon", home) < (int)n ? out : NULL;
+    return NULL;
+}
+
 int nm_cli_find_data(const char *subdir, const char *name, const char *given, char *out, size_t n,
                      char *tried, size_t tn)
 {

@@ -42,6 +42,8 @@ typedef struct {
     int have_tab;
     nm_run_injury inj; /* the ligament limits and the strain levels every run watches */
     double load_s;     /* wall time of loading them, s */
+    int model_cache;   /* the model: 0 loaded without a cache, 1 loaded and cached, 2 from the
+                          cache (nm_model_load_cached) */
     char model_path[PATH_MAX + 64];
 } nm_run_data;
 
