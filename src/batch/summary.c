@@ -178,7 +178,7 @@ nm_status nm_batch_write_json(const char *path, const nm_batch_info *info, const
     for (int i = 0; i < n; i++)
         cJSON_AddItemToArray(tests, row_json(&rows[i]));
     cJSON_AddItemToObject(root, "comparison", comparison_json(rows, c));
-    char *text = cJSON_Print(root);
+    char *text = json_print(root);
     cJSON_Delete(root);
     if (!text)
         return nm_error_set(err, NM_ERR_NOMEM, path, 0, NULL, "out of memory writing the summary");

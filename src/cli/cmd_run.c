@@ -17,6 +17,7 @@
 
 #include "cli/run.h"
 #include "cli/run_muscles.h"
+#include "core/json.h"
 #include "neckmon/criteria.h"
 #include "neckmon/drive.h"
 #include "neckmon/html.h"
@@ -722,8 +723,9 @@ static nm_status writer_end(results_writer *w, nm_error *err)
 }
 
 /* report.json's text, printed while the writer still works, with its timing's output_s (known
- * once the writer is done) put in as cJSON prints the number: the same text as printing the
- * report afterwards. text is cJSON's; the result is too, or NULL out of memory (text freed) */
+ * once the writer is done) put in as json_print (cJSON_Print) prints the number: the same text
+ * as printing the report afterwards. text is json_print's; the result is cJSON_malloc's, both
+ * freed with cJSON_free, or NULL out of memory (text freed) */
 static char *with_output_s(char *text, double output_s)
 {
     char *t = strstr(text, "\"timing\":"), *k = t ? strstr(t, "\"output_s\":") : NULL;
@@ -733,7 +735,7 @@ static char *with_output_s(char *text, double output_s)
     a += strspn(a, " \t");
     size_t old = strcspn(a, ",\n}");
     cJSON *num = cJSON_CreateNumber(output_s);
-    char *nt = num ? cJSON_PrintUnformatted(num) : NULL;
+    char *nt = num ? json_print(num) : NULL;
     cJSON_Delete(num);
     size_t head = (size_t)(a - text), ln = nt ? strlen(nt) : 0, tail = strlen(a + old);
     char *out = nt ? cJSON_malloc(head + ln + tail + 1) : NULL;
@@ -782,7 +784,7 @@ static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const ch
         have_html = (st = nm_html_write_unsynced(&hs, path, &html, err)) == NM_OK;
     }
     char *text = NULL;
-    if (st == NM_OK && !(text = cJSON_Print(j)))
+    if (st == NM_OK && !(text = json_print(j)))
         st = nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory writing the report");
     nm_error werr;
     nm_status wst = writer_end(w, &werr);

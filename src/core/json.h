@@ -35,4 +35,19 @@ void json_add_num(cJSON *o, const char *key, double v);
 /* key: s, or null when s is NULL or empty */
 void json_add_str(cJSON *o, const char *key, const char *s);
 
+/* the text cJSON_Print(item) makes (cJSON 1.7.15, formatted), byte for byte, for any tree and
+ * faster (json_print.c); NULL out of memory and where cJSON_Print fails (a NULL item, a raw
+ * item without text, a type cJSON does not print). Freed with cJSON_free */
+char *json_print(const cJSON *item);
+
+/* how json_print_counted wrote a tree's numbers: all of them (null included), the whole ones
+ * below 10^15 from their digits, others from their exact roundings, the rest through snprintf
+ * and sscanf as cJSON does */
+typedef struct {
+    size_t numbers, whole, exact, printf_path;
+} json_print_counts;
+
+/* json_print, counting the numbers into *counts */
+char *json_print_counted(const cJSON *item, json_print_counts *counts);
+
 #endif
