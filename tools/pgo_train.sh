@@ -12,6 +12,9 @@ set -eu
 bin=$1; work=$2
 rm -rf "$work"
 mkdir -p "$work"
+# the model cache (README "The model cache") in the work folder: the first run parses the deck
+# and writes the entry, the others take the model from it, so both ways are trained
+NECKMON_CACHE="$work/cache"; export NECKMON_CACHE
 "$bin" run dummy_inputs/isomme/NBDL_8g_1587 -o "$work/a" --quiet --mat
 "$bin" run dummy_inputs/csv/NBDL_12g_1613.csv -o "$work/b" --quiet
 "$bin" run dummy_inputs/csv/NBDL_12g_1613.csv -o "$work/c" --quiet --muscles active --no-html
