@@ -34,8 +34,6 @@
 #include "model/muscles.h"
 #include "neckmon/model.h"
 
-#define DECK_MAX_BYTES ((size_t)64 << 20)
-#define MUSCLE_MAX_BYTES ((size_t)64 << 20)
 #define BUILD_ID_MAX 64
 #define ENTRY_VERSION 1
 #define ELEMENTS_MAX 100000 /* more ligaments or muscles than this: not an entry of ours */
@@ -177,17 +175,11 @@ static int read_all(int fd, void *p, size_t n)
     return 1;
 }
 
-/* the checksum of the file at path equals sha (hex); 0 if it cannot be read or differs */
-static int file_sha256_is(const char *path, size_t max_bytes, const char *sha)
+/* the checksum of the file at path equals sha (hex) */
+static int file_sha256_is(const char *path, const char *sha)
 {
-    char *text = NULL, hex[65];
-    size_t len = 0;
-    nm_error e;
-    if (nm_read_file(path, max_bytes, &text, &len, &e) != NM_OK)
-        return 0;
-    nm_model_sha256_hex(text, len, hex);
-    free(text);
-    return strcmp(hex, sha) == 0;
+    char hex[65];
+    return nm_model_sha256_file(path, hex) && strcmp(hex, sha) == 0;
 }
 
 /* the model of the entry in fd, or NULL when it is not a valid entry for this build, the deck
@@ -221,7 +213,7 @@ static nm_model *entry_model(int fd, const build_id *b, const char *path, const 
     unsigned char extra;
     ok = ok && read(fd, &extra, 1) == 0; // nothing after the muscles
     if (ok && m->muscles_path[0]) // the muscle file as it is now
-        ok = file_sha256_is(m->muscles_path, MUSCLE_MAX_BYTES, m->muscles_sha256);
+        ok = file_sha256_is(m->muscles_path, m->muscles_sha256);
     if (!ok) {
         nm_model_free(m);
         return NULL;
@@ -321,18 +313,12 @@ nm_status nm_model_load_cached(const char *path, const char *dir, nm_model **mod
     if (!dir || !dir[0] || !path || !model || !executable_build_id(&b))
         return nm_model_load(path, model, err);
     *model = NULL;
-    char *text = NULL;
-    size_t len = 0;
-    nm_status st = nm_read_file(path, DECK_MAX_BYTES, &text, &len, err);
-    if (st)
-        return st;
     char deck_sha[65], name[PATH_MAX + 200], prefix[32];
-    nm_model_sha256_hex(text, len, deck_sha);
+    if (!nm_model_sha256_file(path, deck_sha)) // nm_model_load names the problem
+        return nm_model_load(path, model, err);
     entry_name(dir, path, &b, deck_sha, name, sizeof name, prefix);
     int fd = open(name, O_RDONLY);
     if (fd >= 0) {
-        free(text); // before the model's allocations, which may then take its memory
-        text = NULL;
         *model = entry_model(fd, &b, path, deck_sha);
         close(fd);
     }
@@ -341,11 +327,10 @@ nm_status nm_model_load_cached(const char *path, const char *dir, nm_model **mod
             *from_cache = 1;
         return NM_OK;
     }
-    if (!text && (st = nm_read_file(path, DECK_MAX_BYTES, &text, &len, err)) != NM_OK)
-        return st; // read again after a stale entry: rare
-    st = nm_model_parse(text, len, path, model, err);
-    free(text);
-    if (st == NM_OK)
+    nm_status st = nm_model_load(path, model, err);
+    if (st == NM_OK) { // its entry named by the text it parsed (the file may have changed since)
+        entry_name(dir, path, &b, (*model)->sha256, name, sizeof name, prefix);
         write_entry(dir, name, prefix, *model, &b);
+    }
     return st;
 }

@@ -9,11 +9,13 @@
 #include "neckmon/model.h"
 
 #include <cjson/cJSON.h>
+#include <fcntl.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "model/muscles.h"
 
@@ -197,20 +199,18 @@ static void sha256_blocks(uint32_t h[8], const unsigned char *p, size_t n, int p
         sha256_block_c(h, p);
 }
 
-static void sha256_hex(const void *data, size_t n, char hex[65], int portable)
+#define SHA256_H0 {0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a, \
+                   0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19}
+
+// the last left (< 64) bytes p of an n-byte message into the state, padded, and the digest as hex
+static void sha256_finish(uint32_t h[8], const unsigned char *p, size_t left, uint64_t n,
+                          char hex[65], int portable)
 {
-    uint32_t h[8] = {0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
-                     0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19};
-    const unsigned char *p = data;
-    size_t left = n;
-    sha256_blocks(h, p, left / 64, portable);
-    p += left / 64 * 64;
-    left %= 64;
     unsigned char tail[128] = {0};
     memcpy(tail, p, left);
     tail[left] = 0x80;
     size_t tlen = left < 56 ? 64 : 128;
-    uint64_t bits = (uint64_t)n * 8u;
+    uint64_t bits = n * 8u;
     for (int i = 0; i < 8; i++)
         tail[tlen - 1 - (size_t)i] = (unsigned char)(bits >> (8 * i));
     sha256_blocks(h, tail, tlen / 64, portable);
@@ -221,6 +221,39 @@ static void sha256_hex(const void *data, size_t n, char hex[65], int portable)
         hex[2 * i + 1] = digits[v & 15u];
     }
     hex[64] = '\0';
+}
+
+static void sha256_hex(const void *data, size_t n, char hex[65], int portable)
+{
+    uint32_t h[8] = SHA256_H0;
+    const unsigned char *p = data;
+    sha256_blocks(h, p, n / 64, portable);
+    sha256_finish(h, p + n / 64 * 64, n % 64, n, hex, portable);
+}
+
+int nm_model_sha256_file(const char *path, char hex[65])
+{
+    int fd = open(path, O_RDONLY);
+    if (fd < 0)
+        return 0;
+    uint32_t h[8] = SHA256_H0;
+    unsigned char buf[16384]; /* a few pages, read through in turn: no copy of the file in memory */
+    size_t have = 0;
+    uint64_t n = 0;
+    ssize_t k;
+    while ((k = read(fd, buf + have, sizeof buf - have)) > 0) {
+        have += (size_t)k;
+        n += (uint64_t)k;
+        size_t whole = have / 64 * 64;
+        sha256_blocks(h, buf, whole / 64, 0);
+        memmove(buf, buf + whole, have - whole);
+        have -= whole;
+    }
+    close(fd);
+    if (k < 0)
+        return 0;
+    sha256_finish(h, buf, have, n, hex, 0);
+    return 1;
 }
 
 void nm_model_sha256_hex(const void *data, size_t n, char hex[65])

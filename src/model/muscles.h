@@ -28,5 +28,7 @@ void nm_mcurve2_build(nm_mcurve2 *c, const nm_bezier *act, const nm_bezier *pas)
  * the portable C alone (the same digest; for tests) */
 void nm_model_sha256_hex(const void *data, size_t n, char hex[65]);
 void nm_model_sha256_hex_portable(const void *data, size_t n, char hex[65]);
+/* the SHA-256 (hex) of the file at path, read a few pages at a time; 0 if it cannot be read */
+int nm_model_sha256_file(const char *path, char hex[65]);
 
 #endif

@@ -10,6 +10,7 @@
 /* internal to src/model/model.c (not in the public header) */
 void nm_model_sha256_hex(const void *data, size_t n, char hex[65]);
 void nm_model_sha256_hex_portable(const void *data, size_t n, char hex[65]);
+int nm_model_sha256_file(const char *path, char hex[65]);
 
 #define DECK "neckmodel/male50.json"
 #define SMALL "fuzz/corpus/model/small.json"
@@ -367,6 +368,39 @@ static void test_checksum_is_of_the_file(void **state)
     assert_string_equal(m->name, "male50");
     free(text);
     nm_model_free(m);
+}
+
+// a file's checksum read a few pages at a time is the checksum of its text, at every length
+// around the 64-byte blocks and the 16 KiB reads
+static void test_checksum_of_a_file_read_in_pieces(void **state)
+{
+    (void)state;
+    static const size_t len[] = {0, 1, 55, 56, 63, 64, 65, 119, 120, 16383, 16384, 16385,
+                                 32768, 32831, 100000};
+    char path[] = "/tmp/nm_sha_XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    close(fd);
+    unsigned char *buf = malloc(100000);
+    assert_non_null(buf);
+    for (size_t i = 0; i < 100000; i++)
+        buf[i] = (unsigned char)(i * 2654435761u >> 13);
+    for (size_t i = 0; i < sizeof len / sizeof *len; i++) {
+        FILE *f = fopen(path, "wb");
+        assert_non_null(f);
+        assert_int_equal(fwrite(buf, 1, len[i], f), len[i]);
+        fclose(f);
+        char whole[65], pieces[65];
+        nm_model_sha256_hex(buf, len[i], whole);
+        assert_int_equal(nm_model_sha256_file(path, pieces), 1);
+        assert_string_equal(pieces, whole);
+    }
+    char empty[65];
+    nm_model_sha256_hex("", 0, empty); // the digest of nothing (FIPS 180-4 example)
+    assert_string_equal(empty, "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+    assert_int_equal(nm_model_sha256_file("/nonexistent/deck.json", empty), 0);
+    unlink(path);
+    free(buf);
 }
 
 /* ================================================================ traceability */
@@ -928,6 +962,7 @@ int main(void)
         cmocka_unit_test(test_annulus_fibres_span_the_anterior_disc_height),
         cmocka_unit_test(test_joint_curves_and_damping),
         cmocka_unit_test(test_checksum_is_of_the_file),
+        cmocka_unit_test(test_checksum_of_a_file_read_in_pieces),
         cmocka_unit_test(test_every_number_has_a_source),
         cmocka_unit_test_setup_teardown(test_validation_errors_name_element_and_field, setup_small,
                                         teardown_small),
