@@ -22,6 +22,7 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "cli/cli.h"
@@ -55,10 +56,14 @@ void nm_cli_memory_setup(void)
 static size_t prefault_len;
 
 /* a huge page at a time: the kernel holds the address space's lock while it populates, and a
- * thread being created (its stack mapped) waits for it */
+ * thread being created (its stack mapped) waits for it. At the lowest priority (nice 19, this
+ * thread only): the run's own threads go first when the two processors are taken (with the
+ * model from the cache the load is short, and the main thread, the results writer's HDF5
+ * set-up and this thread all want a processor at once: -0.9 ms of a run, paired runs) */
 static void *prefault(void *arg)
 {
     (void)arg;
+    (void)setpriority(PRIO_PROCESS, (id_t)gettid(), 19);
     for (size_t off = 0; off < prefault_len; off += HUGE_PAGE)
         if (madvise((void *)(heap_lo + off), HUGE_PAGE, MADV_POPULATE_WRITE) != 0)
             break; // EINVAL before Linux 5.14
