@@ -41,6 +41,9 @@ void nm_cli_memory_prefault(size_t bytes);
 /* the processors this process may run on (its affinity mask: a cpuset or taskset counts), at
  * least 1 (mem.c) */
 int nm_cli_cpus(void);
+/* cJSON's allocations on this thread from an arena that is never freed, for a process that
+ * ends without freeing (a single `neckmon run`: json_arena.c) */
+void nm_cli_json_arena_start(void);
 
 int nm_cmd_channels(int argc, char **argv);
 int nm_cmd_convert(int argc, char **argv);

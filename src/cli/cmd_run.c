@@ -79,8 +79,10 @@ typedef nm_run_opts run_opts;
 /* `neckmon run` of one test ends the process with the run: its results, the model and the
  * report tree are not freed one block at a time (0.5 ms of frees) and the process leaves by
  * _exit once its files are on disk and its output flushed (HDF5's exit handler would close a
- * library that has nothing open any more: another 0.5 ms). Under AddressSanitizer, whose leak
- * check runs at exit, everything is freed as in a batch. */
+ * library that has nothing open any more: another 0.5 ms). Its cJSON allocations come from an
+ * arena that is never freed (json_arena.c: the report's tree no longer takes the heap's lock
+ * in turn with the results writer's HDF5). Under AddressSanitizer, whose leak check runs at
+ * exit, everything is freed as in a batch. */
 #if defined(__SANITIZE_ADDRESS__)
 #define EXIT_UNFREED 0
 #else
@@ -781,9 +783,11 @@ static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const ch
         return nm_error_set(err, NM_ERR_NOMEM, NULL, 0, NULL, "out of memory writing the report");
     nm_injury_result ir;
     memset(&ir, 0, sizeof ir);
-    st = nm_run_injury_assess(&d->inj, d->model, &s->res, j, &ir, err);
-    if (st == NM_OK)
+    st = nm_run_injury_assess(&d->inj, d->model, &s->res, &ir, err);
+    if (st == NM_OK) { // the writer goes on (the crossings first) while the verdicts go into j
         writer_injury(w, &ir);
+        st = nm_injury_json_add(j, d->model, &ir, err);
+    }
     nm_atomic_file html, json, *files[3];
     int nfiles = 0, have_html = 0;
     if (st == NM_OK && !o->no_html) {
@@ -918,6 +922,8 @@ int nm_cmd_run(int argc, char **argv)
     if (!sweep)
         writer_start(&w, dir);
     o.exiting = !sweep && EXIT_UNFREED;
+    if (o.exiting)
+        nm_cli_json_arena_start();
     nm_run_data d;
     nm_status st = nm_run_data_load(&o, &d, &err);
     if (st == NM_OK)

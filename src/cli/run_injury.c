@@ -59,8 +59,8 @@ void nm_run_injury_apply(const nm_run_injury *ri, nm_drive_options *o)
 }
 
 nm_status nm_run_injury_assess(const nm_run_injury *ri, const nm_model *m,
-                               const nm_drive_result *res, cJSON *report,
-                               nm_injury_result *out, nm_error *err)
+                               const nm_drive_result *res, nm_injury_result *out,
+                               nm_error *err)
 {
     double *t_cross = nm_calloc(ri->n_th ? ri->n_th : 1, sizeof *t_cross);
     if (!t_cross)
@@ -72,7 +72,5 @@ nm_status nm_run_injury_assess(const nm_run_injury *ri, const nm_model *m,
             t_cross[i] = NAN;
     nm_status st = nm_injury_assess(m, &ri->lim, &res->rec, t_cross, out, err);
     free(t_cross);
-    if (st == NM_OK)
-        st = nm_injury_json_add(report, m, out, err);
     return st;
 }

@@ -28,10 +28,10 @@ void nm_run_injury_free(nm_run_injury *ri);
 /* the watch list into the drive's options (the arrays stay ri's) */
 void nm_run_injury_apply(const nm_run_injury *ri, nm_drive_options *o);
 
-/* judge the run res (crossing times from the simulation's limit crossings) and put the
- * ligaments, joints and neck sections into report; res_out keeps the result (free it) */
+/* judge the run res (crossing times from the simulation's limit crossings) into out (free it
+ * with nm_injury_result_free); nm_injury_json_add puts it into the report */
 nm_status nm_run_injury_assess(const nm_run_injury *ri, const nm_model *m,
-                               const nm_drive_result *res, cJSON *report,
-                               nm_injury_result *out, nm_error *err);
+                               const nm_drive_result *res, nm_injury_result *out,
+                               nm_error *err);
 
 #endif
