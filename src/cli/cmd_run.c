@@ -359,27 +359,6 @@ static cJSON *solver_json(const run_result *res)
     return s;
 }
 
-static cJSON *ligaments_json(const nm_model *m, const nm_run_record *r)
-{
-    cJSON *arr = cJSON_CreateArray();
-    for (int i = 0; i < m->nlig; i++) {
-        const nm_ligament *l = &m->lig[i];
-        double e, t, f;
-        nm_run_ligament_peak(r, i, &e, &t, &f);
-        char side[2] = {l->side, '\0'};
-        cJSON *o = cJSON_CreateObject();
-        cJSON_AddStringToObject(o, "name", l->name);
-        cJSON_AddStringToObject(o, "type", nm_ligament_type_name(l->type));
-        cJSON_AddStringToObject(o, "level", l->level);
-        cJSON_AddStringToObject(o, "side", side);
-        cJSON_AddNumberToObject(o, "peak_strain", e);
-        cJSON_AddNumberToObject(o, "time_s", t);
-        cJSON_AddNumberToObject(o, "peak_force_N", f);
-        cJSON_AddItemToArray(arr, o);
-    }
-    return arr;
-}
-
 // the whole report; NULL if out of memory
 static cJSON *report_json(const run_opts *o, const char *model_path, const nm_model *m,
                           const nm_chset *set, const nm_criteria_result *cr,
@@ -430,7 +409,8 @@ static cJSON *report_json(const run_opts *o, const char *model_path, const nm_mo
     cJSON_AddNumberToObject(hd, "t_peak_flexion_s", h.t_flex);
     cJSON_AddNumberToObject(hd, "peak_extension_deg", h.ext_deg);
     cJSON_AddNumberToObject(hd, "t_peak_extension_s", h.t_ext);
-    cJSON_AddItemToObject(root, "ligaments", ligaments_json(m, &res->rec));
+    /* the ligaments, joints and neck sections: the injury assessment's (nm_injury_json_add,
+     * every run; they come after "posture") */
     cJSON *w = cJSON_AddArrayToObject(root, "warnings");
     for (size_t i = 0; i < set->n_warnings; i++)
         cJSON_AddItemToArray(w, cJSON_CreateString(set->warnings[i]));
@@ -579,13 +559,15 @@ typedef enum {
 typedef struct {
     pthread_mutex_t lock;
     pthread_cond_t go;     /* stage moved on */
-    pthread_cond_t ready;  /* set_up became 1 */
+    pthread_cond_t ready;  /* set_up or done became 1 */
     writer_stage stage;    /* under lock */
+    int done;              /* under lock: the writer's work is over (its thread may still be
+                              leaving): the outcome below is final */
     int set_up;            /* under lock: HDF5 is set up, the thread leaves it alone until
                               WRITER_RECORD (the importers may call it meanwhile) */
     pthread_t thread;
     int threaded;          /* the thread runs (else writer_end does the work itself) */
-    int ended;
+    int ended, released;
     char h5_path[PATH_MAX + 64];
     /* published with the stage that makes them final */
     const run_opts *o;
@@ -594,7 +576,7 @@ typedef struct {
     const run_state *s;
     const nm_injury_result *ir;
     struct timespec t_sim_end; /* output_s counts from here */
-    /* the outcome, read after the join */
+    /* the outcome, read once done */
     nm_status st;
     nm_error err;
     nm_atomic_file h5;     /* timeseries.h5 written under its temporary name, not yet synced */
@@ -663,7 +645,12 @@ static void writer_run(results_writer *w)
 
 static void *writer_thread(void *arg)
 {
-    writer_run(arg);
+    results_writer *w = arg;
+    writer_run(w);
+    pthread_mutex_lock(&w->lock);
+    w->done = 1;
+    pthread_cond_signal(&w->ready);
+    pthread_mutex_unlock(&w->lock);
     return NULL;
 }
 
@@ -710,7 +697,8 @@ static void writer_injury(results_writer *w, const nm_injury_result *ir)
 
 /* the writer's end: with the injury result published, wait for both files and return its
  * status (its error in *err); before that the run has failed, and the writer is cancelled
- * without writing anything. Once ended, a call does nothing and returns NM_OK */
+ * without writing anything. It waits for the writer's work, not for its thread to leave
+ * (writer_release joins it). Once ended, a call does nothing and returns NM_OK */
 static nm_status writer_end(results_writer *w, nm_error *err)
 {
     if (w->ended)
@@ -719,18 +707,34 @@ static nm_status writer_end(results_writer *w, nm_error *err)
     int complete = w->stage == WRITER_INJURY; // only the main thread moves the stage
     if (!complete)
         writer_move(w, WRITER_CANCEL);
-    if (w->threaded)
-        pthread_join(w->thread, NULL);
-    else if (complete)
+    if (w->threaded) {
+        pthread_mutex_lock(&w->lock);
+        while (!w->done)
+            pthread_cond_wait(&w->ready, &w->lock);
+        pthread_mutex_unlock(&w->lock);
+    } else if (complete) {
         writer_run(w);
-    pthread_cond_destroy(&w->ready);
-    pthread_cond_destroy(&w->go);
-    pthread_mutex_destroy(&w->lock);
+    }
     if (!complete || w->st == NM_OK)
         return NM_OK;
     if (err)
         *err = w->err;
     return w->st;
+}
+
+/* the ended writer's thread joined and its lock and conditions destroyed; a process that ends
+ * right after the run leaves that to its end (the thread is leaving by then) */
+static void writer_release(results_writer *w)
+{
+    if (w->released)
+        return;
+    w->released = 1;
+    writer_end(w, NULL);
+    if (w->threaded)
+        pthread_join(w->thread, NULL);
+    pthread_cond_destroy(&w->ready);
+    pthread_cond_destroy(&w->go);
+    pthread_mutex_destroy(&w->lock);
 }
 
 /* report.json's text, printed while the writer still works, with its timing's output_s (known
@@ -879,8 +883,10 @@ static nm_status run_test(const nm_run_opts *o, const nm_run_data *d, const char
     if (st == NM_OK)
         st = write_outputs(o, d, dir, &s, w, err);
     writer_end(w, NULL); // a run that stopped early: cancelled, nothing written
-    if (!o->exiting)
+    if (!o->exiting) {
+        writer_release(w);
         run_state_free(&s);
+    }
     return st;
 }
 
@@ -928,6 +934,8 @@ int nm_cmd_run(int argc, char **argv)
     nm_status st = nm_run_data_load(&o, &d, &err);
     if (st == NM_OK)
         st = sweep ? nm_run_one(&o, &d, dir, &err) : run_test(&o, &d, dir, &w, &err);
+    else if (!sweep && !o.exiting)
+        writer_release(&w);
     else if (!sweep)
         writer_end(&w, NULL);
     int code = st == NM_OK ? NM_EXIT_OK : nm_cli_fail(&err);
