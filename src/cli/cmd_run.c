@@ -9,6 +9,7 @@
 #include <limits.h>
 #include <math.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,6 +19,7 @@
 #include "cli/run.h"
 #include "cli/run_muscles.h"
 #include "core/json.h"
+#include "core/spin.h"
 #include "neckmon/criteria.h"
 #include "neckmon/drive.h"
 #include "neckmon/html.h"
@@ -561,8 +563,8 @@ typedef struct {
     pthread_cond_t go;     /* stage moved on */
     pthread_cond_t ready;  /* set_up or done became 1 */
     writer_stage stage;    /* under lock */
-    int done;              /* under lock: the writer's work is over (its thread may still be
-                              leaving): the outcome below is final */
+    atomic_int done;       /* set under lock: the writer's work is over (its thread may still
+                              be leaving): the outcome below is final */
     int set_up;            /* under lock: HDF5 is set up, the thread leaves it alone until
                               WRITER_RECORD (the importers may call it meanwhile) */
     pthread_t thread;
@@ -648,7 +650,7 @@ static void *writer_thread(void *arg)
     results_writer *w = arg;
     writer_run(w);
     pthread_mutex_lock(&w->lock);
-    w->done = 1;
+    atomic_store(&w->done, 1);
     pthread_cond_signal(&w->ready);
     pthread_mutex_unlock(&w->lock);
     return NULL;
@@ -695,6 +697,11 @@ static void writer_injury(results_writer *w, const nm_injury_result *ir)
     writer_move(w, WRITER_INJURY);
 }
 
+static int writer_done(void *arg)
+{
+    return atomic_load(&((results_writer *)arg)->done);
+}
+
 /* the writer's end: with the injury result published, wait for both files and return its
  * status (its error in *err); before that the run has failed, and the writer is cancelled
  * without writing anything. It waits for the writer's work, not for its thread to leave
@@ -707,9 +714,10 @@ static nm_status writer_end(results_writer *w, nm_error *err)
     int complete = w->stage == WRITER_INJURY; // only the main thread moves the stage
     if (!complete)
         writer_move(w, WRITER_CANCEL);
-    if (w->threaded) {
+    if (w->threaded) { // the writer is at work on the other processor: watched, then slept on
+        nm_spin_until(writer_done, w, complete ? 3e-3 : 0.0);
         pthread_mutex_lock(&w->lock);
-        while (!w->done)
+        while (!atomic_load(&w->done))
             pthread_cond_wait(&w->ready, &w->lock);
         pthread_mutex_unlock(&w->lock);
     } else if (complete) {

@@ -14,6 +14,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/spin.h"
 #include "sim/outq.h"
 
 #define SLOTS 64
@@ -165,12 +166,23 @@ nm_status nm_outq_push(nm_outq *q, size_t k, double t, const nm_dyn *d)
     return (nm_status)atomic_load_explicit(&q->status, memory_order_relaxed);
 }
 
+// the consumer has handled every slot pushed (the producer's view)
+static int drained(void *arg)
+{
+    nm_outq *q = arg;
+    return atomic_load_explicit(&q->tail, memory_order_acquire) ==
+           atomic_load_explicit(&q->head, memory_order_relaxed);
+}
+
 nm_status nm_outq_finish(nm_outq *q, nm_error *err)
 {
     if (!q)
         return NM_OK;
     atomic_store(&q->done, 1);
     wake(q);
+    /* the last outputs are being evaluated on the other processor: watched for 2 ms rather
+     * than slept on (then the join finds the thread leaving) */
+    nm_spin_until(drained, q, 2e-3);
     pthread_join(q->thread, NULL);
     nm_status st = (nm_status)atomic_load(&q->status);
     if (st != NM_OK && q->eval_failed && err)
