@@ -11,9 +11,10 @@
  * build ID, which changes with any change of the code or of how it was built), the deck's path
  * and the SHA-256 of its text, the SHA-256 of the muscle file's text (both read and checksummed
  * on every load, as without a cache), the sizes of the structs, and the entry's own checksums
- * (against damage, not tampering: the entry is the user's own file, as the executable is). Anything else (no entry, another build, a changed file, a
- * damaged or truncated entry) loads the deck as nm_model_load does and writes the entry anew;
- * the model is then the same to the last bit either way (tests/unit/test_model_cache.c).
+ * (against damage, not tampering: the entry is the user's own file, as the executable is).
+ * Anything else (no entry, another build, a changed file, a damaged or truncated entry) loads
+ * the deck as nm_model_load does and writes the entry anew; the model is then the same to the
+ * last bit either way (tests/unit/test_model_cache.c).
  * Entries are written under a temporary name and renamed, not synced: a torn entry fails its
  * checksum. Writing one removes the entries of the same deck path from other builds, and all
  * but the 32 written last. */
@@ -207,9 +208,11 @@ static nm_model *entry_model(int fd, const build_id *b, const char *path, const 
          memchr(m->muscles_path, 0, sizeof m->muscles_path) != NULL &&
          memchr(m->muscles_sha256, 0, sizeof m->muscles_sha256) != NULL;
     if (ok && lb)
-        ok = (m->lig = malloc(lb)) && read_all(fd, m->lig, lb) && checksum(m->lig, lb) == h.check[1];
+        ok = (m->lig = malloc(lb)) && read_all(fd, m->lig, lb) &&
+             checksum(m->lig, lb) == h.check[1];
     if (ok && mb)
-        ok = (m->mus = malloc(mb)) && read_all(fd, m->mus, mb) && checksum(m->mus, mb) == h.check[2];
+        ok = (m->mus = malloc(mb)) && read_all(fd, m->mus, mb) &&
+             checksum(m->mus, mb) == h.check[2];
     unsigned char extra;
     ok = ok && read(fd, &extra, 1) == 0; // nothing after the muscles
     if (ok && m->muscles_path[0]) // the muscle file as it is now
