@@ -27,6 +27,15 @@ static inline const char *nm_test_shared(char *buf, size_t n, const char *rel)
     return buf;
 }
 
+/* splitmix64: a deterministic stream of 64-bit numbers from the state *s */
+static inline uint64_t nm_test_next_u64(uint64_t *s)
+{
+    uint64_t z = (*s += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+}
+
 /* a numeric CSV table: header names and rows of doubles */
 typedef struct {
     char names[64][64];

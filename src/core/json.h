@@ -1,6 +1,7 @@
 /* neckmon core, internal: cJSON helpers. Reading the checked JSON data files (the criteria
  * tables, the ligament limits): required members are refused with an error naming the file and
- * the JSON path. Writing the reports: numbers that may be unknown. */
+ * the JSON path. Writing the reports: numbers that may be unknown. Parsing and printing as cJSON
+ * does, faster. */
 #ifndef NM_CORE_JSON_H
 #define NM_CORE_JSON_H
 
@@ -34,6 +35,24 @@ nm_status jread_num(const jread *c, const cJSON *o, const char *key, const char 
 void json_add_num(cJSON *o, const char *key, double v);
 /* key: s, or null when s is NULL or empty */
 void json_add_str(cJSON *o, const char *key, const char *s);
+
+/* the tree cJSON_ParseWithLengthOpts(text, len, end, 0) makes of text's len bytes (the cJSON
+ * 1.7.15 Debian ships), node for node, and faster (json_parse.c): the root, or NULL where cJSON
+ * fails; nodes and strings from cJSON_malloc, the tree freed with cJSON_Delete. *end (end may be
+ * NULL) as cJSON sets it: just past the value on success (what follows is not looked at), where
+ * cJSON places the error on failure (what cJSON_GetErrorPtr would give; this does not set it),
+ * left as it was when text is NULL */
+cJSON *json_parse(const char *text, size_t len, const char **end);
+
+/* how json_parse_counted read a text's numbers: all of them, those nm_decimal_fast read, and
+ * those strtod read as cJSON does */
+typedef struct {
+    size_t numbers, fast, strtod_path;
+} json_parse_counts;
+
+/* json_parse, counting the numbers into *counts */
+cJSON *json_parse_counted(const char *text, size_t len, const char **end,
+                          json_parse_counts *counts);
 
 /* the text cJSON_Print(item) makes (cJSON 1.7.15, formatted), byte for byte, for any tree and
  * faster (json_print.c); NULL out of memory and where cJSON_Print fails (a NULL item, a raw

@@ -298,9 +298,9 @@ nm_status nm_criteria_tables_parse(const char *json, size_t len, const char *nam
     memset(tab, 0, sizeof *tab);
     snprintf(tab->path, sizeof tab->path, "%s", name ? name : "");
     jread c = {name ? name : "criteria tables", err};
-    cJSON *root = cJSON_ParseWithLength(json, len);
+    const char *at = NULL; /* where the text goes wrong */
+    cJSON *root = json_parse(json, len, &at);
     if (!root) {
-        const char *at = cJSON_GetErrorPtr();
         long line = nm_text_line(json, len, at);
         return nm_error_set(err, NM_ERR_INPUT, c.name, at ? line : 0, NULL,
                             "not valid JSON (expected the criteria tables, injury/nij.json)");

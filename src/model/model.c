@@ -17,6 +17,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "core/json.h"
 #include "model/muscles.h"
 
 /* SHA-256 of a buffer as 64 lower-case hex digits and a NUL; the deck checksum. Internal to the
@@ -995,7 +996,7 @@ nm_status nm_model_parse(const char *json, size_t len, const char *name, nm_mode
     const char *file = name ? name : "";
     deck d = {.file = file, .err = err};
     const char *end = NULL;
-    cJSON *root = cJSON_ParseWithLengthOpts(json, len, &end, 0);
+    cJSON *root = json_parse(json, len, &end); /* cJSON_ParseWithLengthOpts's tree, faster */
     if (!root) {
         size_t off = end && end >= json && end <= json + len ? (size_t)(end - json) : 0;
         char near[24];

@@ -14,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/json.h"
 #include "model/muscles.h"
 
 #define MUSCLE_FILE_MAX_BYTES ((size_t)16 << 20)
@@ -409,7 +410,7 @@ nm_status nm_model_muscles(nm_model *m, const cJSON *item, const char *deck_file
     if (nm_read_file(m->muscles_path, MUSCLE_FILE_MAX_BYTES, &text, &len, &rerr) != NM_OK)
         return nm_error_set(err, NM_ERR_INPUT, deck_file, 0, "deck", "field 'muscles': cannot "
                             "read the muscle file %s: %s", m->muscles_path, rerr.msg);
-    cJSON *root = cJSON_ParseWithLength(text, len);
+    cJSON *root = json_parse(text, len, NULL);
     nm_status st;
     mfile f = {.file = m->muscles_path, .err = err};
     if (!root)

@@ -25,19 +25,10 @@
 
 __extension__ typedef unsigned __int128 u128;
 
-// splitmix64: a deterministic stream of 64-bit numbers
-static uint64_t next_u64(uint64_t *s)
-{
-    uint64_t z = (*s += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-}
-
 // a whole number in [lo, hi)
 static int64_t next_in(uint64_t *s, int64_t lo, int64_t hi)
 {
-    return lo + (int64_t)(next_u64(s) % (uint64_t)(hi - lo));
+    return lo + (int64_t)(nm_test_next_u64(s) % (uint64_t)(hi - lo));
 }
 
 // json_print's text of item is cJSON_Print's; both NULL counts as the same
@@ -122,14 +113,14 @@ static uint64_t digits_of(uint64_t *s, int nd)
     uint64_t lo = 1;
     for (int i = 1; i < nd; i++)
         lo *= 10;
-    uint64_t v = lo + next_u64(s) % (9 * lo);
+    uint64_t v = lo + nm_test_next_u64(s) % (9 * lo);
     return v % 10 ? v : v + 1;
 }
 
 static void add_random_bits(batch *b, uint64_t *s, int n)
 {
     for (int i = 0; i < n; i++) {
-        uint64_t u = next_u64(s);
+        uint64_t u = nm_test_next_u64(s);
         double d;
         memcpy(&d, &u, sizeof d);
         batch_add(b, d);
@@ -228,7 +219,7 @@ static void add_ties(batch *b, uint64_t *s, int n)
             hi = 1ull << 53;
         if (lo >= hi)
             continue;
-        uint64_t m = (uint64_t)lo + next_u64(s) % (uint64_t)(hi - lo);
+        uint64_t m = (uint64_t)lo + nm_test_next_u64(s) % (uint64_t)(hi - lo);
         batch_add(b, ldexp((double)(m | 1), -j));
     }
     for (int i = 0; i < n; i++) {
@@ -244,7 +235,7 @@ static void add_big_integers(batch *b, uint64_t *s, int n)
 {
     for (int i = 0; i < n; i++) {
         int bits = (int)next_in(s, 31, 64);
-        uint64_t u = (next_u64(s) >> (64 - bits)) | 1ull << (bits - 1);
+        uint64_t u = (nm_test_next_u64(s) >> (64 - bits)) | 1ull << (bits - 1);
         batch_add(b, (double)u);
         batch_add(b, (double)((1ull << 53) + (uint64_t)next_in(s, -1000, 1000)));
     }
@@ -253,7 +244,7 @@ static void add_big_integers(batch *b, uint64_t *s, int n)
 static void add_subnormals(batch *b, uint64_t *s, int n)
 {
     for (int i = 0; i < n; i++) {
-        uint64_t u = next_u64(s) >> 12; /* exponent bits 0 */
+        uint64_t u = nm_test_next_u64(s) >> 12; /* exponent bits 0 */
         double d;
         memcpy(&d, &u, sizeof d);
         batch_add(b, d);
@@ -264,7 +255,7 @@ static void add_subnormals(batch *b, uint64_t *s, int n)
 static void add_simulation_like(batch *b, uint64_t *s, int n)
 {
     for (int i = 0; i < n; i++) {
-        double x = (double)(next_u64(s) >> 11) * 0x1p-53;
+        double x = (double)(nm_test_next_u64(s) >> 11) * 0x1p-53;
         batch_add(b, 300.0 * sin(20.0 * x) + 0.125);
         batch_add(b, 0.001 * (double)i + 1e-7 * x);
         batch_add(b, exp(-30.0 * x));
