@@ -48,6 +48,9 @@ static void child_main(const nm_run_opts *base, const nm_run_data *data, const b
     o.out_dir = job->dir;
     o.quiet = 1;
     o.json = 0;
+    o.exiting = NM_RUN_EXIT_UNFREED; // this process ends with the test (by _exit, below)
+    if (o.exiting)
+        nm_cli_json_arena_start();
     nm_error err;
     nm_error_clear(&err);
     nm_status st = nm_run_one(&o, data, job->dir, &err);

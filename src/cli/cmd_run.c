@@ -78,18 +78,14 @@ static void help(void)
 
 typedef nm_run_opts run_opts;
 
-/* `neckmon run` of one test ends the process with the run: its results, the model and the
+/* `neckmon run` of one test ends the process with the run (o.exiting; a batch's child, which
+ * leaves by _exit after its test, does the same: batch_pool.c): its results, the model and the
  * report tree are not freed one block at a time (0.5 ms of frees) and the process leaves by
  * _exit once its files are on disk and its output flushed (HDF5's exit handler would close a
  * library that has nothing open any more: another 0.5 ms). Its cJSON allocations come from an
  * arena that is never freed (json_arena.c: the report's tree no longer takes the heap's lock
  * in turn with the results writer's HDF5). Under AddressSanitizer, whose leak check runs at
- * exit, everything is freed as in a batch. */
-#if defined(__SANITIZE_ADDRESS__)
-#define EXIT_UNFREED 0
-#else
-#define EXIT_UNFREED 1
-#endif
+ * exit, everything is freed (NM_RUN_EXIT_UNFREED, run.h). */
 
 // the command line into options; *done when --help was answered
 int nm_run_parse_args(int argc, char **argv, int first, int need_input, nm_run_opts *o, int *done)
@@ -935,7 +931,7 @@ int nm_cmd_run(int argc, char **argv)
     results_writer w;
     if (!sweep)
         writer_start(&w, dir);
-    o.exiting = !sweep && EXIT_UNFREED;
+    o.exiting = !sweep && NM_RUN_EXIT_UNFREED;
     if (o.exiting)
         nm_cli_json_arena_start();
     nm_run_data d;

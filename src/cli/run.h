@@ -26,10 +26,19 @@ typedef struct {
                          (sim.h output_thread), 1 = one thread; 0: 2 when the process may run on
                          two processors or more (nm_cli_cpus; a batch sets 1 when its jobs fill
                          them) */
-    int exiting;      /* `neckmon run` of one test: the process ends with the run, so the
-                         run's results are left for the kernel to take back with the heap
-                         (cmd_run.c, EXIT_UNFREED) */
+    int exiting;      /* `neckmon run` of one test, or a batch's child: the process ends with
+                         the run, so the run's results are left for the kernel to take back
+                         with the heap, and its cJSON allocations come from an arena
+                         (NM_RUN_EXIT_UNFREED, cmd_run.c, json_arena.c) */
 } nm_run_opts;
+
+/* 1 where a process that ends with its run leaves its memory to the kernel; 0 under
+ * AddressSanitizer, whose leak check at exit wants everything freed */
+#if defined(__SANITIZE_ADDRESS__)
+#define NM_RUN_EXIT_UNFREED 0
+#else
+#define NM_RUN_EXIT_UNFREED 1
+#endif
 
 /* the run options in argv[first..argc-1] (INPUT optional when need_input is 0); *done when
  * --help was answered; the usage error's exit code otherwise */
