@@ -36,7 +36,7 @@
 #include "neckmon/model.h"
 
 #define BUILD_ID_MAX 64
-#define ENTRY_VERSION 1
+#define ENTRY_VERSION 2 /* 2: the checksums cover every byte (1 left out a segment's tail) */
 #define ELEMENTS_MAX 100000 /* more ligaments or muscles than this: not an entry of ours */
 #define ENTRIES_KEPT 32     /* entries a cache folder keeps, its own included */
 
@@ -142,20 +142,29 @@ static void entry_name(const char *dir, const char *path, const build_id *b, con
     snprintf(out, n, "%s/%s%.16s.bin", dir, prefix, kh);
 }
 
-/* a 64-bit checksum of n bytes (n a multiple of 32): four lanes of multiply and xor-shift, the
- * lanes folded at the end (some 8 GB/s; SHA-256 takes a tenth of a millisecond per 100 KB here) */
+/* a 64-bit checksum of n bytes: four lanes of multiply and xor-shift over 8-byte words, 32
+ * bytes a round, the last round's words one to a lane and the last word padded with zeros; the
+ * lanes folded at the end with n (some 8 GB/s; SHA-256 takes a tenth of a millisecond per
+ * 100 KB here) */
 static uint64_t checksum(const void *p, size_t n)
 {
     const uint64_t K = 0x9e3779b97f4a7c15u;
     uint64_t h[4] = {1, 2, 3, 4};
     const unsigned char *c = p;
-    for (size_t i = 0; i + 32 <= n; i += 32)
+    size_t i = 0;
+    for (; i + 32 <= n; i += 32)
         for (int l = 0; l < 4; l++) {
             uint64_t w;
             memcpy(&w, c + i + 8 * l, sizeof w);
             h[l] = (h[l] ^ w) * K;
             h[l] ^= h[l] >> 29;
         }
+    for (int l = 0; i < n; i += 8, l++) { // fewer than 32 bytes left: at most four words
+        uint64_t w = 0;
+        memcpy(&w, c + i, n - i < 8 ? n - i : 8);
+        h[l] = (h[l] ^ w) * K;
+        h[l] ^= h[l] >> 29;
+    }
     uint64_t r = n;
     for (int l = 0; l < 4; l++)
         r = (r ^ h[l]) * K;

@@ -163,9 +163,13 @@ static void test_cache_ignores_damaged_entries(void **state)
     char entry[256];
     entry_path(f, entry, sizeof entry);
     long size = file_size(entry);
-    // a byte of the header (the build ID, and the zeros after it), of the model, of the ligaments, of the muscles; then
-    // an entry one byte short, one byte long
-    long at[] = {20, 40, 2000, size - (long)(plain->nmus * sizeof *plain->mus) - 100, -10};
+    // a byte of the header (the build ID, and the zeros after it), of the model, of the
+    // ligaments, of the muscles, and the last byte of each of the three (75 ligaments of 200
+    // bytes: their array's length is no multiple of the checksum's 32-byte rounds); then an
+    // entry one byte short, one byte long
+    long mus = (long)(plain->nmus * sizeof *plain->mus);
+    long lig = (long)(plain->nlig * sizeof *plain->lig);
+    long at[] = {20, 40, 2000, size - mus - 100, -10, size - mus - lig - 1, size - mus - 1, -1};
     for (size_t i = 0; i < sizeof at / sizeof *at; i++) {
         flip_byte(entry, at[i]);
         nm_model *m = load(f, 0); // damaged: loaded afresh, the entry written again
