@@ -303,14 +303,18 @@ static void write_entry(const char *dir, const char *name, const char *prefix, c
     h.check[0] = checksum(&flat, sizeof flat);
     h.check[1] = checksum(m->lig, lb);
     h.check[2] = checksum(m->mus, mb);
-    char tmp[PATH_MAX + 300];
-    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", name, (long)getpid());
-    FILE *f = fopen(tmp, "wb");
-    int ok = f && fwrite(&h, sizeof h, 1, f) == 1 && fwrite(&flat, sizeof flat, 1, f) == 1 &&
-             (!lb || fwrite(m->lig, lb, 1, f) == 1) && (!mb || fwrite(m->mus, mb, 1, f) == 1);
-    ok = (f && fclose(f) == 0) && ok;
-    if (!ok || rename(tmp, name) != 0) {
-        remove(tmp);
+    nm_atomic_file af; // renamed without a sync: a torn entry fails its checksums
+    if (nm_atomic_open(&af, name, &e) != NM_OK)
+        return;
+    if (fwrite(&h, sizeof h, 1, af.fp) != 1 || fwrite(&flat, sizeof flat, 1, af.fp) != 1 ||
+        (lb && fwrite(m->lig, lb, 1, af.fp) != 1) || (mb && fwrite(m->mus, mb, 1, af.fp) != 1)) {
+        nm_atomic_abort(&af);
+        return;
+    }
+    if (nm_atomic_close(&af, &e) != NM_OK) // removes the temporary file when it fails
+        return;
+    if (rename(af.tmp, af.path) != 0) {
+        nm_atomic_abort(&af);
         return;
     }
     prune(dir, prefix, name);
