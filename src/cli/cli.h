@@ -42,7 +42,7 @@ void nm_cli_memory_prefault(size_t bytes);
  * least 1 (mem.c) */
 int nm_cli_cpus(void);
 /* cJSON's allocations on this thread from an arena that is never freed, for a process that
- * ends without freeing (a single `neckmon run`: json_arena.c) */
+ * ends with its run without freeing (a single `neckmon run`, a batch's child: json_arena.c) */
 void nm_cli_json_arena_start(void);
 
 int nm_cmd_channels(int argc, char **argv);

@@ -224,7 +224,7 @@ typedef nm_drive_result run_result;
 /* wall time of each stage, s */
 typedef struct {
     double load, import, criteria, kinematics, simulation, output;
-    int model_cache; /* nm_run_data's */
+    nm_run_model_cache model_cache; /* nm_run_data's */
 } run_timing;
 
 
@@ -387,7 +387,8 @@ static cJSON *report_json(const run_opts *o, const char *model_path, const nm_mo
                             "model deck parsed (off: no cache; miss: then cached) or taken from "
                             "the cache of loaded models (hit)");
     cJSON_AddNumberToObject(tj, "load_model_tables_s", tm->load);
-    static const char *CACHE[3] = {"off", "miss", "hit"}; // the model: parsed (and cached), or not
+    static const char *CACHE[] = {[NM_MODEL_CACHE_OFF] = "off", [NM_MODEL_CACHE_MISS] = "miss",
+                                  [NM_MODEL_CACHE_HIT] = "hit"};
     cJSON_AddStringToObject(tj, "model_cache", CACHE[tm->model_cache]);
     cJSON_AddNumberToObject(tj, "import_s", tm->import);
     cJSON_AddNumberToObject(tj, "filter_criteria_s", tm->criteria);
@@ -513,7 +514,8 @@ nm_status nm_run_data_load(const nm_run_opts *o, nm_run_data *d, nm_error *err)
     const char *cache_dir = nm_cli_cache_dir(cache, sizeof cache);
     int cached = 0;
     nm_status st = nm_model_load_cached(d->model_path, cache_dir, &d->model, &cached, err);
-    d->model_cache = cached ? 2 : cache_dir ? 1 : 0;
+    d->model_cache = cached ? NM_MODEL_CACHE_HIT : cache_dir ? NM_MODEL_CACHE_MISS
+                                                   : NM_MODEL_CACHE_OFF;
     if (st == NM_OK && (st = nm_criteria_tables_load(tpath, &d->tab, err)) == NM_OK)
         d->have_tab = 1;
     if (st == NM_OK)
@@ -769,14 +771,15 @@ static char *with_output_s(char *text, double output_s)
 }
 
 /* the files: the writer starts on timeseries.h5 (and results.mat) as soon as the simulation is
- * done, while this thread builds the report and assesses the injuries (into the report and,
- * for the ligaments' crossings, the files) and writes report.html, then prints report.json
- * while the writer finishes (this order keeps the two threads' allocations apart: they share
- * one heap, and its lock, taken in turn, slows both). report.html, timeseries.h5 and
- * report.json are written under temporary names, then synced together and renamed in that
- * order: report.json last, its presence says the run is complete (three syncs one after the
- * other cost the disk's latency three times over, each beside other writes). The writer is
- * ended (joined) before the injury result goes */
+ * done, while this thread builds the report and assesses the injuries; the injury result goes
+ * to the writer (the ligaments' crossings in the files) before its verdicts go into the report,
+ * then this thread writes report.html and prints report.json while the writer finishes (the
+ * two threads share one heap: where the process ends with the run, the report's cJSON nodes
+ * come from an arena, json_arena.c, and leave the heap's lock to the writer). report.html,
+ * timeseries.h5 and report.json are written under temporary names, then synced together and
+ * renamed in that order: report.json last, its presence says the run is complete (three syncs
+ * one after the other cost the disk's latency three times over, each beside other writes). The
+ * writer is ended (its work done) before the injury result goes */
 static nm_status write_outputs(const run_opts *o, const nm_run_data *d, const char *dir,
                                run_state *s, results_writer *w, nm_error *err)
 {

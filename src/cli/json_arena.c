@@ -1,15 +1,15 @@
-/* The cJSON allocations of a single `neckmon run` from a bump arena (cli.h).
+/* The cJSON allocations of a single `neckmon run`, or of a batch's child, from a bump arena
+ * (cli.h).
  *
- * The report's tree is some 20,000 small allocations, built while the results writer's thread
- * makes timeseries.h5 with as many of HDF5's: both threads then take the heap's one lock in
- * turn (src/cli/mem.c keeps one heap), and each waits for the other. Here cJSON's nodes and
- * strings come from blocks this thread owns, without a lock; nothing is freed, since the run
- * ends by _exit once its files are on disk (cmd_run.c "exiting"). Any other thread's cJSON
- * calls, and frees of memory that is not the arena's (a text from json_print, say), go to the
- * heap as before. */
+ * The report's tree is some 13,000 small allocations (5,700 nodes, 7,400 keys and strings for
+ * NBDL test 1607), built while the results writer's thread makes timeseries.h5 with HDF5's own
+ * allocations: both threads then take the heap's one lock in turn (src/cli/mem.c keeps one
+ * heap), and each waits for the other. Here cJSON's nodes and strings come from blocks this
+ * thread owns, without a lock; nothing is freed, since the process ends by _exit once its files
+ * are on disk (nm_run_opts.exiting). Any other thread's cJSON calls, and frees of memory that
+ * is not the arena's (a text from json_print, say), go to the heap as before. */
 #include <cjson/cJSON.h>
 #include <pthread.h>
-#include <stdint.h>
 #include <stdlib.h>
 
 #include "cli/cli.h"

@@ -44,6 +44,10 @@ typedef struct {
  * --help was answered; the usage error's exit code otherwise */
 int nm_run_parse_args(int argc, char **argv, int first, int need_input, nm_run_opts *o, int *done);
 
+/* how a run's model was loaded: parsed without a cache, parsed and cached, or from the cache
+ * (report.json timing.model_cache: "off", "miss", "hit") */
+typedef enum { NM_MODEL_CACHE_OFF, NM_MODEL_CACHE_MISS, NM_MODEL_CACHE_HIT } nm_run_model_cache;
+
 /* the read-only data of every run: the model deck, the criteria tables, the ligament limits */
 typedef struct {
     nm_model *model;
@@ -51,8 +55,7 @@ typedef struct {
     int have_tab;
     nm_run_injury inj; /* the ligament limits and the strain levels every run watches */
     double load_s;     /* wall time of loading them, s */
-    int model_cache;   /* the model: 0 loaded without a cache, 1 loaded and cached, 2 from the
-                          cache (nm_model_load_cached) */
+    nm_run_model_cache model_cache; /* how the model was loaded (nm_model_load_cached) */
     char model_path[PATH_MAX + 64];
 } nm_run_data;
 

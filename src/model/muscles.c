@@ -410,11 +410,13 @@ nm_status nm_model_muscles(nm_model *m, const cJSON *item, const char *deck_file
     if (nm_read_file(m->muscles_path, MUSCLE_FILE_MAX_BYTES, &text, &len, &rerr) != NM_OK)
         return nm_error_set(err, NM_ERR_INPUT, deck_file, 0, "deck", "field 'muscles': cannot "
                             "read the muscle file %s: %s", m->muscles_path, rerr.msg);
-    cJSON *root = json_parse(text, len, NULL);
+    const char *at = NULL; /* where the text goes wrong */
+    cJSON *root = json_parse(text, len, &at);
     nm_status st;
     mfile f = {.file = m->muscles_path, .err = err};
     if (!root)
-        st = bad(&f, "muscle file", "not valid JSON");
+        st = nm_error_set(err, NM_ERR_INPUT, f.file, at ? nm_text_line(text, len, at) : 0,
+                          "muscle file", "not valid JSON");
     else
         st = parse_file(&f, root, m);
     if (st == NM_OK)

@@ -424,8 +424,10 @@ static void test_moment_arms_about_c4_c5_have_the_anatomical_sign(void **state)
 
 // ---------------------------------------------------------------- errors
 
-// write the deck and a muscle file edited by one replacement into a folder; load; the error
-static void load_with_edit(void **state, const char *from, const char *to, const char *want)
+// write the deck and a muscle file edited by one replacement into a folder; load; the error;
+// the line the replacement starts on, and the error's line
+static long load_with_edit(void **state, const char *from, const char *to, const char *want,
+                           long *line)
 {
     char *deck_text, *mus_text;
     size_t n1, n2;
@@ -447,20 +449,32 @@ static void load_with_edit(void **state, const char *from, const char *to, const
     print_message("%s\n", buf);
     assert_non_null(strstr(buf, want));
     assert_non_null(strstr(buf, "muscles_male50.json"));
+    if (line)
+        *line = nm_text_line(mus_text, n2, hit);
     free(deck_text);
     free(mus_text);
+    return err.line;
 }
 
 static void test_muscle_file_errors_name_the_muscle_and_the_field(void **state)
 {
-    load_with_edit(state, "\"f_max\": 186.165", "\"f_max\": -186.165", "muscle 'stern_mast'");
-    load_with_edit(state, "\"f_max\": 186.165", "\"f_max\": -186.165", "field 'f_max'");
-    load_with_edit(state, "\"group\": \"flexor\"", "\"group\": \"bender\"", "field 'group'");
-    load_with_edit(state, "\"body\": \"T1\"", "\"body\": \"T2\"", "unknown body 'T2'");
-    load_with_edit(state, "\"source\": \"HYOID_OSIM, DESIGN\"", "\"source\": \"NOWHERE\"",
-                   "key 'NOWHERE' is not in 'sources'");
-    load_with_edit(state, "\"tau_act\": 10", "\"tau_act\": -10", "law activation");
-    load_with_edit(state, "\"isometric_slope\": 5", "\"isometric_slope\": 0.5", "law force_velocity");
+    static const char *const EDIT[][3] = {
+        {"\"f_max\": 186.165", "\"f_max\": -186.165", "muscle 'stern_mast'"},
+        {"\"f_max\": 186.165", "\"f_max\": -186.165", "field 'f_max'"},
+        {"\"group\": \"flexor\"", "\"group\": \"bender\"", "field 'group'"},
+        {"\"body\": \"T1\"", "\"body\": \"T2\"", "unknown body 'T2'"},
+        {"\"source\": \"HYOID_OSIM, DESIGN\"", "\"source\": \"NOWHERE\"",
+         "key 'NOWHERE' is not in 'sources'"},
+        {"\"tau_act\": 10", "\"tau_act\": -10", "law activation"},
+        {"\"isometric_slope\": 5", "\"isometric_slope\": 0.5", "law force_velocity"},
+    };
+    for (size_t i = 0; i < sizeof EDIT / sizeof *EDIT; i++)
+        load_with_edit(state, EDIT[i][0], EDIT[i][1], EDIT[i][2], NULL);
+    long line = 0; // a syntax error: the file and the line it is on
+    long err_line = load_with_edit(state, "\"f_max\": 109.62,", "\"f_max\": 109.62,,",
+                                   "not valid JSON", &line);
+    assert_true(line > 1);
+    assert_int_equal(err_line, line);
 }
 
 // a deck whose "muscles" key names a missing file says so; a deck without the key has none
