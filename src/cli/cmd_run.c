@@ -713,7 +713,8 @@ static nm_status writer_end(results_writer *w, nm_error *err)
     if (!complete)
         writer_move(w, WRITER_CANCEL);
     if (w->threaded) { // the writer is at work on the other processor: watched, then slept on
-        nm_spin_until(writer_done, w, complete ? 3e-3 : 0.0);
+        if (complete) // cancelled, it stops at once
+            nm_spin_until(writer_done, w, 3e-3);
         pthread_mutex_lock(&w->lock);
         while (!atomic_load(&w->done))
             pthread_cond_wait(&w->ready, &w->lock);

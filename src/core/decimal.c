@@ -16,8 +16,16 @@ static const double POW10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
 #define MAX_DIGITS 19 /* significant digits a uint64_t holds whatever they are */
 #define MAX_EXP 100000 /* an exponent is read up to this; any larger one is refused anyway */
 
-/* 5^k for k <= MAX_POW5 fits 63 bits; 10^k = 5^k 2^k, and the 2^k is an exact scaling */
-#define MAX_POW5 27
+const uint64_t nm_pow5[NM_POW5_MAX + 1] = {
+    1ull, 5ull, 25ull, 125ull,
+    625ull, 3125ull, 15625ull, 78125ull,
+    390625ull, 1953125ull, 9765625ull, 48828125ull,
+    244140625ull, 1220703125ull, 6103515625ull, 30517578125ull,
+    152587890625ull, 762939453125ull, 3814697265625ull, 19073486328125ull,
+    95367431640625ull, 476837158203125ull, 2384185791015625ull, 11920928955078125ull,
+    59604644775390625ull, 298023223876953125ull, 1490116119384765625ull,
+    7450580596923828125ull,
+};
 
 __extension__ typedef unsigned __int128 u128;
 
@@ -46,19 +54,11 @@ static double round_scaled(uint64_t q, int sticky, int scale)
     return (double)q53 * pow2(scale + 11);
 }
 
-static uint64_t pow5(int k)
-{
-    uint64_t p = 1;
-    while (k-- > 0)
-        p *= 5;
-    return p;
-}
-
-/* m / 10^k correctly rounded, 0 < m < 2^64, k <= MAX_POW5: the integer quotient of m 2^s by 5^k
- * taken to 64 bits, its remainder deciding a tie; every step exact */
+/* m / 10^k correctly rounded, 0 < m < 2^64, k <= NM_POW5_MAX: the integer quotient of m 2^s
+ * by 5^k taken to 64 bits, its remainder deciding a tie; every step exact */
 static double quotient(uint64_t m, int k)
 {
-    uint64_t d = pow5(k);
+    uint64_t d = nm_pow5[k];
     int s = 63 - bit_length(m) + bit_length(d); /* the quotient has 63 or 64 bits */
     u128 n = (u128)m << s, q = n / d;
     if (q < ((u128)1 << 63)) {
@@ -69,11 +69,11 @@ static double quotient(uint64_t m, int k)
     return round_scaled((uint64_t)q, n - q * d != 0, -s - k);
 }
 
-/* m 10^k correctly rounded, 0 < m < 2^64, 0 <= k <= MAX_POW5: the exact product m 5^k (at most
- * 127 bits) taken to its top 64 bits, the bits below deciding a tie */
+/* m 10^k correctly rounded, 0 < m < 2^64, 0 <= k <= NM_POW5_MAX: the exact product m 5^k (at
+ * most 127 bits) taken to its top 64 bits, the bits below deciding a tie */
 static double product(uint64_t m, int k)
 {
-    u128 p = (u128)m * pow5(k);
+    u128 p = (u128)m * nm_pow5[k];
     uint64_t hi = (uint64_t)(p >> 64);
     int len = hi ? 64 + bit_length(hi) : bit_length((uint64_t)p), drop = len - 64;
     if (drop <= 0) /* p < 2^64: its top bit to bit 63 */
@@ -134,7 +134,7 @@ int nm_decimal_fast(const char *s, size_t n, double *x)
         v = 0.0; /* whatever the exponent, as strtod */
     else if (m <= (UINT64_C(1) << 53) && e >= -22 && e <= 22)
         v = e < 0 ? (double)m / POW10[-e] : (double)m * POW10[e]; /* exact operands, one rounding */
-    else if (e >= -MAX_POW5 && e <= MAX_POW5)
+    else if (e >= -NM_POW5_MAX && e <= NM_POW5_MAX)
         v = e < 0 ? quotient(m, (int)-e) : product(m, (int)e);
     else
         return 0;

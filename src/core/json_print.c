@@ -47,6 +47,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/decimal.h"
+
 __extension__ typedef unsigned __int128 u128;
 
 #define BUF_FIRST 262144 /* the first allocation, bytes: report.json (some 190 KB) in one */
@@ -173,17 +175,6 @@ static void put_string(jbuf *b, const char *s)
 
 /* ================================================================ numbers */
 
-static const uint64_t POW5[28] = { /* 5^k, the largest below 2^63 */
-    1ull, 5ull, 25ull, 125ull,
-    625ull, 3125ull, 15625ull, 78125ull,
-    390625ull, 1953125ull, 9765625ull, 48828125ull,
-    244140625ull, 1220703125ull, 6103515625ull, 30517578125ull,
-    152587890625ull, 762939453125ull, 3814697265625ull, 19073486328125ull,
-    95367431640625ull, 476837158203125ull, 2384185791015625ull, 11920928955078125ull,
-    59604644775390625ull, 298023223876953125ull, 1490116119384765625ull,
-    7450580596923828125ull,
-};
-
 // cJSON's compare_double
 static int compare_double(double a, double b)
 {
@@ -223,7 +214,7 @@ static uint64_t round_div(uint64_t q, uint64_t r, int s, uint64_t unit)
 static int keeps15(uint64_t n, uint64_t unit, uint64_t m, int k, int sh)
 {
     int s = sh < 0 ? -sh : 0;
-    u128 y4 = (u128)(n * unit) << (s + 2), f = (u128)POW5[k] << (sh > 0 ? sh : 0);
+    u128 y4 = (u128)(n * unit) << (s + 2), f = (u128)nm_pow5[k] << (sh > 0 ? sh : 0);
     u128 lo = (u128)(4 * m - 6) * f, hi = (u128)(4 * m + 6) * f;
     int odd = (int)(m & 1);
     int above = m - (1ull << 52) <= 1 ? y4 >= (u128)(4 * m - 5) * f
@@ -257,7 +248,7 @@ static int exact_roundings(uint64_t bits, roundings *g)
     int e0 = floor_log10_pow2(be - 1023), k = 16 - e0;
     if (be == 0 || k < 0 || k > 27)
         return 0;
-    u128 x = (u128)m * POW5[k];
+    u128 x = (u128)m * nm_pow5[k];
     int sh = be - 1075 + k, s = sh < 0 ? -sh : 0;
     uint64_t q = sh >= 0 ? (uint64_t)(x << sh) : (uint64_t)(x >> s);
     uint64_t r = s ? (uint64_t)x & ((1ull << s) - 1) : 0;
